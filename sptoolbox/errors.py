@@ -1,0 +1,82 @@
+"""Exception hierarchy of sptoolbox.
+
+Every exception subclasses both :class:`SptoolboxError` and a builtin
+(``ValueError`` for bad input, ``RuntimeError`` for a computation that failed),
+so callers can catch either. The CLI maps ``ValueError`` subclasses to exit
+status 2 ("bad input") and ``RuntimeError`` subclasses to exit status 1
+("the computation failed").
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "SptoolboxError",
+    "ModelError",
+    "DimensionError",
+    "AssumptionError",
+    "ModelFileError",
+    "DataError",
+    "RankError",
+    "NotFittedError",
+    "ComputationError",
+    "ConvergenceError",
+    "SolverError",
+]
+
+
+class SptoolboxError(Exception):
+    """Base class of every error raised by sptoolbox."""
+
+
+class ModelError(SptoolboxError, ValueError):
+    """A model (matrices, eps, weights) is malformed."""
+
+
+class DimensionError(ModelError):
+    """A matrix or vector has the wrong shape; the message names it and both shapes."""
+
+
+class AssumptionError(ModelError):
+    """A standing assumption of the theory fails (e.g. Assumption 2: A22 Hurwitz)."""
+
+
+class ModelFileError(ModelError):
+    """A model file is missing, unreadable, or does not follow the documented schema."""
+
+
+class DataError(SptoolboxError, ValueError):
+    """Trajectory data are malformed (NaN, uneven time stamps, wrong column counts...)."""
+
+
+class RankError(DataError):
+    """The data do not satisfy the rank condition of the off-policy iteration."""
+
+
+class NotFittedError(SptoolboxError, ValueError, AttributeError):
+    """A learned attribute was requested before ``fit`` was called."""
+
+
+class ComputationError(SptoolboxError, RuntimeError):
+    """A numerical computation failed on valid input."""
+
+
+class ConvergenceError(ComputationError):
+    """An iteration diverged or did not converge.
+
+    Parameters
+    ----------
+    message : str
+        What went wrong.
+    history : list, optional
+        The iterates computed before the failure, so callers can inspect them.
+    """
+
+    def __init__(self, message: str, history: list[Any] | None = None) -> None:
+        super().__init__(message)
+        self.history = list(history) if history is not None else []
+
+
+class SolverError(ComputationError):
+    """A numerical solver (ARE, LMI, NLP) failed or returned an inaccurate answer."""

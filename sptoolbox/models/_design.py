@@ -1,0 +1,148 @@
+"""Design weights attached to a plant (the ``[design]`` table of a model file)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ModelError
+from ._checks import as_matrix, as_vector, check_shape, weight_matrix
+from ._decompose import SPDecomposition
+from ._sp import SingularlyPerturbedSystem
+
+__all__ = ["Design", "Plant"]
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """LQR design weights and initial data for an SP plant (coordinates ``[y; z]``).
+
+    Attributes
+    ----------
+    Q : ndarray of shape (r, r)
+        Slow-state weight (PSD).
+    R : ndarray of shape (m, m)
+        Input weight (PD).
+    x0 : ndarray of shape (n,) or None
+        Initial state; ``None`` means costs are expected values over ``x0 ~ N(0, I)``.
+    K0 : ndarray of shape (m, r) or None
+        Initial stabilizing slow-state gain (for learning).
+    Q_full : ndarray of shape (n, n)
+        Full-state weight; defaults to ``T' Q T`` (no weight on z).
+    R_full : ndarray of shape (m, m)
+        Full-state input weight; defaults to ``R``.
+    K0_full : ndarray of shape (m, n) or None
+        Initial stabilizing full-state gain.
+    defaults : tuple of str
+        Names of the fields that took their default value (so reports can say so).
+    """
+
+    Q: np.ndarray
+    R: np.ndarray
+    x0: np.ndarray | None
+    K0: np.ndarray | None
+    Q_full: np.ndarray
+    R_full: np.ndarray
+    K0_full: np.ndarray | None
+    defaults: tuple[str, ...] = ()
+
+    @classmethod
+    def build(cls, n_slow: int, n_states: int, n_inputs: int, **values: Any) -> Design:
+        """Validate raw design values (scalars, nested lists or arrays) against the plant sizes."""
+        r, n, m = n_slow, n_states, n_inputs
+        allowed = {"Q", "R", "x0", "K0", "Q_full", "R_full", "K0_full"}
+        unknown = sorted(set(values) - allowed)
+        if unknown:
+            raise ModelError(f"unknown design key(s) {unknown}; expected some of {sorted(allowed)}")
+        defaults = []
+        if values.get("Q") is None:
+            defaults.append("Q")
+        Q = weight_matrix(values.get("Q", 1.0) if values.get("Q") is not None else 1.0, r, "Q", definite=False)
+        if values.get("R") is None:
+            defaults.append("R")
+        R = weight_matrix(values.get("R") if values.get("R") is not None else 1.0, m, "R", definite=True)
+        x0 = values.get("x0")
+        if x0 is not None:
+            x0 = as_vector(x0, "x0")
+            if x0.shape != (n,):
+                raise ModelError(f"Incompatible dimensions of x0; expected ({n},) but found {x0.shape}")
+        K0 = values.get("K0")
+        if K0 is not None:
+            K0 = as_matrix(K0, "K0")
+            check_shape(K0, (m, r), "K0", "inputs by slow states")
+        if values.get("Q_full") is None:
+            defaults.append("Q_full")
+            T = np.hstack([np.eye(r), np.zeros((r, n - r))])
+            Q_full = weight_matrix(T.T @ Q @ T, n, "Q_full", definite=False)
+        else:
+            Q_full = weight_matrix(values["Q_full"], n, "Q_full", definite=False)
+        if values.get("R_full") is None:
+            defaults.append("R_full")
+            R_full = R
+        else:
+            R_full = weight_matrix(values["R_full"], m, "R_full", definite=True)
+        K0_full = values.get("K0_full")
+        if K0_full is not None:
+            K0_full = as_matrix(K0_full, "K0_full")
+            check_shape(K0_full, (m, n), "K0_full", "inputs by states")
+        return cls(Q=Q, R=R, x0=x0, K0=K0, Q_full=Q_full, R_full=R_full, K0_full=K0_full,
+                   defaults=tuple(defaults))
+
+    def to_dict(self, *, include_defaults: bool = False) -> dict[str, Any]:
+        """Nested-list form of the fields (``None`` fields and, by default, defaulted fields omitted)."""
+        out: dict[str, Any] = {}
+        for f in ("Q", "R", "x0", "K0", "Q_full", "R_full", "K0_full"):
+            val = getattr(self, f)
+            if val is None or (f in self.defaults and not include_defaults):
+                continue
+            out[f] = np.asarray(val).tolist()
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """A plant as read from a model file or the catalogue: SP system plus design.
+
+    Attributes
+    ----------
+    system : SingularlyPerturbedSystem
+        The plant in SP coordinates ``[y; z]``.
+    design : Design
+        Weights, in the same coordinates.
+    name : str
+        Catalogue name or file stem.
+    kind : str
+        ``"singularly_perturbed"`` or ``"lti"``.
+    decomposition : SPDecomposition or None
+        For ``kind = "lti"``: how the original ``x`` maps to ``[y; z]``.
+    source : str
+        Where the plant came from (path or ``builtin:<name>``).
+    description : str
+    """
+
+    system: SingularlyPerturbedSystem
+    design: Design
+    name: str
+    kind: str = "singularly_perturbed"
+    decomposition: SPDecomposition | None = None
+    source: str = ""
+    description: str = ""
+    raw: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+
+    @property
+    def transform(self) -> np.ndarray:
+        """``[T; G]`` mapping the original state to ``[y; z]`` (identity for explicit SP plants)."""
+        if self.decomposition is None:
+            return np.eye(self.system.n_states)
+        return self.decomposition.transform
+
+    def gain_to_original(self, K_full: np.ndarray) -> np.ndarray:
+        """Express a full-state gain on ``[y; z]`` as a gain on the original state ``x``."""
+        return np.asarray(K_full) @ self.transform
+
+    def with_eps(self, eps: float) -> Plant:
+        """The same plant and design with the system's eps replaced."""
+        return dataclasses.replace(self, system=self.system.with_eps(eps))

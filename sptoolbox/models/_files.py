@@ -1,0 +1,306 @@
+"""Model files (TOML or JSON) and the catalogue of built-in plants.
+
+Schema (../shared/ARCHITECTURE.md "Contracts")::
+
+    kind = "singularly_perturbed"      # eps, A11, A12, A21, A22, B1, B2, optional C
+    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps)
+    name = "..."                       # optional
+    description = "..."                # optional
+    [design]                           # optional: Q, R, x0, K0, Q_full, R_full, K0_full
+
+Matrices are nested lists (rows); a scalar is accepted for a 1 x 1 matrix and, for
+``Q``/``R``, as a multiple of the identity.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ModelError, ModelFileError, SptoolboxError
+from ._checks import as_matrix
+from ._decompose import decompose
+from ._design import Design, Plant
+from ._sp import SingularlyPerturbedSystem, check_eps
+
+__all__ = ["load_model", "parse_model", "save_model", "model_to_dict", "dumps_toml", "CATALOGUE"]
+
+_SP_KEYS = {"A11", "A12", "A21", "A22", "B1", "B2", "eps"}
+_LTI_KEYS = {"A", "B"}
+_COMMON = {"kind", "name", "description", "design", "C"}
+_OPTIONAL = {
+    "singularly_perturbed": set(),
+    "lti": {"n_slow", "T", "G", "eps"},
+}
+
+# Paper Section 7.1 (plant of Chow & Kokotovic 1976); Section 7.3 adds C.
+_CHOW_KOKOTOVIC: dict[str, Any] = {
+    "kind": "singularly_perturbed",
+    "description": "Chow & Kokotovic (1976) plant, paper Section 7.1: 2 slow, 2 fast states, 1 input",
+    "eps": 0.01,
+    "A11": [[0.0, 0.4], [0.0, 0.0]],
+    "A12": [[0.0, 0.0], [0.345, 0.0]],
+    "A21": [[0.0, -0.524], [0.0, 0.0]],
+    "A22": [[-0.465, 0.262], [0.0, -1.0]],
+    "B1": [[1.0], [1.0]],
+    "B2": [[1.0], [1.0]],
+    "design": {"Q": [[10.0, 0.0], [0.0, 10.0]], "R": [[1.0]], "x0": [1.0, 2.0, 1.0, 0.0]},
+}
+
+CATALOGUE: dict[str, dict[str, Any]] = {
+    "chow-kokotovic": {**_CHOW_KOKOTOVIC, "name": "chow-kokotovic"},
+    "chow-kokotovic-output": {
+        **_CHOW_KOKOTOVIC,
+        "name": "chow-kokotovic-output",
+        "description": "Section 7.1 plant with output q = C x, C = [[1, 1, 0, 0], [0, 0, 1, 1]] (paper Section 7.3)",
+        "C": [[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]],
+    },
+}
+
+
+def _wrap(exc: SptoolboxError, where: str) -> ModelFileError:
+    return ModelFileError(f"{where}: {exc}")
+
+
+def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None) -> Plant:
+    """Build a :class:`Plant` from the dictionary form of a model file.
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML/JSON content.
+    source : str
+        Used in error messages.
+    eps : float, optional
+        Replace the file's eps (explicit SP plants) or the eps used for scaling (LTI plants).
+
+    Returns
+    -------
+    Plant
+
+    Raises
+    ------
+    ModelFileError
+        Missing, unknown or malformed keys; the message starts with ``source``.
+    """
+    if not isinstance(data, dict):
+        raise ModelFileError(f"{source}: a model file must hold a table/object at the top level")
+    kind = data.get("kind")
+    if kind is None:
+        raise ModelFileError(f"{source}: missing key 'kind'; expected one of 'singularly_perturbed', 'lti'")
+    if kind == "clustered_network":
+        raise ModelFileError(f"{source}: kind 'clustered_network' is not supported yet by this version")
+    if kind not in _OPTIONAL:
+        raise ModelFileError(f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti'")
+    required = _SP_KEYS if kind == "singularly_perturbed" else _LTI_KEYS
+    allowed = required | _COMMON | _OPTIONAL[kind]
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ModelFileError(f"{source}: unknown key(s) {unknown} for kind {kind!r}; allowed: {sorted(allowed)}")
+    missing = sorted(required - set(data))
+    if missing:
+        raise ModelFileError(f"{source}: missing key(s) {missing} for kind {kind!r}")
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise ModelFileError(f"{source}: {key} must be a string; found {type(data[key]).__name__}")
+    design_raw = data.get("design", {})
+    if not isinstance(design_raw, dict):
+        raise ModelFileError(f"{source}: design must be a table of Q, R, x0, K0, Q_full, R_full, K0_full")
+    name = data.get("name") or Path(source).stem
+    try:
+        decomposition = None
+        if kind == "singularly_perturbed":
+            file_eps = check_eps(data["eps"])
+            system = SingularlyPerturbedSystem(
+                **{k: data[k] for k in ("A11", "A12", "A21", "A22", "B1", "B2")},
+                eps=file_eps if eps is None else check_eps(eps),
+                C=data.get("C"),
+            )
+            design = Design.build(system.n_slow, system.n_states, system.n_inputs, **design_raw)
+        else:
+            if ("n_slow" in data) == ("T" in data):
+                raise ModelError("kind 'lti' needs exactly one of n_slow (an integer) or T (a matrix)")
+            n_slow = data.get("n_slow")
+            if n_slow is not None and (isinstance(n_slow, bool) or not isinstance(n_slow, int)):
+                raise ModelError(f"n_slow must be an integer; found {n_slow!r}")
+            scale_eps = eps if eps is not None else data.get("eps")
+            decomposition = decompose(
+                as_matrix(data["A"], "A"), as_matrix(data["B"], "B"), n_slow=n_slow, T=data.get("T"),
+                G=data.get("G"), C=data.get("C"), eps=scale_eps,
+            )
+            system = decomposition.system
+            design = _design_in_sp_coordinates(design_raw, decomposition, system)
+    except ModelFileError:
+        raise
+    except SptoolboxError as exc:
+        raise _wrap(exc, source) from None
+    return Plant(system=system, design=design, name=name, kind=kind, decomposition=decomposition,
+                 source=source, description=data.get("description", ""), raw=dict(data))
+
+
+def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyPerturbedSystem) -> Design:
+    """Design values of an LTI file are given for the original state x; map them to [y; z]."""
+    values = dict(raw)
+    Tcal = dec.transform
+    Tinv = np.linalg.inv(Tcal)
+    n = system.n_states
+    # Validate in the original coordinates first so messages refer to what the user wrote.
+    Design.build(system.n_slow, n, system.n_inputs, **values)
+    if values.get("x0") is not None:
+        values["x0"] = Tcal @ np.asarray(values["x0"], dtype=float).ravel()
+    if values.get("Q_full") is not None:
+        Qf = np.asarray(values["Q_full"], dtype=float)
+        Qf = Qf * np.eye(n) if Qf.ndim == 0 else Qf
+        values["Q_full"] = Tinv.T @ Qf @ Tinv
+    if values.get("K0_full") is not None:
+        values["K0_full"] = np.asarray(values["K0_full"], dtype=float) @ Tinv
+    return Design.build(system.n_slow, n, system.n_inputs, **values)
+
+
+def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> Plant:
+    """Load a plant from a built-in name or a ``.toml`` / ``.json`` model file.
+
+    Parameters
+    ----------
+    source : str or path
+        A catalogue name (``chow-kokotovic``, ``chow-kokotovic-output``) or a file path.
+    eps : float, optional
+        Override the file's eps.
+
+    Returns
+    -------
+    Plant
+
+    Examples
+    --------
+    >>> plant = load_model("chow-kokotovic")
+    >>> plant.system.eps, plant.system.n_slow
+    (0.01, 2)
+    """
+    key = str(source)
+    if key in CATALOGUE:
+        return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps)
+    path = Path(key)
+    if not path.exists():
+        raise ModelFileError(
+            f"{key}: no such file or built-in example (built-ins: {', '.join(sorted(CATALOGUE))})"
+        )
+    if path.is_dir():
+        raise ModelFileError(f"{key}: is a directory; expected a .toml or .json model file")
+    suffix = path.suffix.lower()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelFileError(f"{key}: cannot read the file ({exc})") from None
+    if not text.strip():
+        raise ModelFileError(f"{key}: the file is empty; expected a {suffix or 'TOML/JSON'} model")
+    if suffix == ".toml":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ModelFileError(f"{key}: not valid TOML ({exc})") from None
+    elif suffix == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ModelFileError(f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    else:
+        raise ModelFileError(f"{key}: unknown model-file extension {suffix!r}; expected .toml or .json")
+    return parse_model(data, source=key, eps=eps)
+
+
+def model_to_dict(plant: Plant) -> dict[str, Any]:
+    """Dictionary (file) form of a plant; LTI plants keep the form they were read in."""
+    if plant.kind == "lti" and plant.raw:
+        return {k: v for k, v in plant.raw.items()}
+    s = plant.system
+    out: dict[str, Any] = {"kind": "singularly_perturbed", "name": plant.name}
+    if plant.description:
+        out["description"] = plant.description
+    out["eps"] = s.eps
+    for key in ("A11", "A12", "A21", "A22", "B1", "B2"):
+        out[key] = getattr(s, key).tolist()
+    if s.C is not None:
+        out["C"] = s.C.tolist()
+    design = plant.design.to_dict()
+    if design:
+        out["design"] = design
+    return out
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a valid TOML basic string
+    if isinstance(value, list | tuple | np.ndarray):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ModelFileError(f"cannot write a value of type {type(value).__name__} to TOML")
+
+
+def dumps_toml(data: dict[str, Any]) -> str:
+    """Serialize a model dictionary (scalars, strings, nested lists, one level of tables) as TOML."""
+    lines = []
+    tables = []
+    for key, value in data.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        else:
+            lines.append(f"{key} = {_toml_value(value)}")
+    for key, table in tables:
+        lines.append("")
+        lines.append(f"[{key}]")
+        for k, v in table.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def atomic_write_text(path: Path, text: str, *, overwrite: bool) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename, so nothing half-written remains."""
+    if path.exists() and not overwrite:
+        raise ModelFileError(f"{path}: exists; refusing to overwrite it (pass overwrite=True, or --force)")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_model(plant: Plant, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``plant`` as TOML or JSON (by the extension of ``path``), atomically.
+
+    Raises
+    ------
+    ModelFileError
+        Unknown extension, or the file exists and ``overwrite`` is false.
+    """
+    p = Path(path)
+    data = model_to_dict(plant)
+    suffix = p.suffix.lower()
+    if suffix == ".toml":
+        text = dumps_toml(data)
+    elif suffix == ".json":
+        text = json.dumps(data, indent=2) + "\n"
+    else:
+        raise ModelFileError(f"{p}: unknown model-file extension {suffix!r}; expected .toml or .json")
+    atomic_write_text(p, text, overwrite=overwrite)

@@ -1,0 +1,197 @@
+"""Singularly perturbed LTI systems in explicit form (paper eq. 3, THEORY §1).
+
+::
+
+    y' = A11 y + A12 z + B1 u              y in R^r      (slow)
+    eps z' = A21 y + A22 z + B2 u          z in R^(n-r)  (fast), A22 Hurwitz
+    q = C [y; z]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import AssumptionError, ModelError
+from ._checks import as_matrix, check_shape, check_square, hurwitz_margin
+from ._lti import LTISystem
+
+__all__ = ["SingularlyPerturbedSystem", "check_eps"]
+
+
+def check_eps(eps: Any) -> float:
+    """Validate the singular-perturbation parameter: a finite number > 0."""
+    if isinstance(eps, bool) or not isinstance(eps, int | float | np.floating | np.integer):
+        raise ModelError(f"eps must be a number > 0; found {eps!r} of type {type(eps).__name__}")
+    value = float(eps)
+    if not np.isfinite(value) or value <= 0:
+        raise ModelError(f"eps must be a finite number > 0; found {value}")
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class SingularlyPerturbedSystem:
+    """Singularly perturbed LTI system in explicit form.
+
+    Parameters
+    ----------
+    A11 : array_like of shape (r, r)
+    A12 : array_like of shape (r, n - r)
+    A21 : array_like of shape (n - r, r)
+    A22 : array_like of shape (n - r, n - r)
+        Must be Hurwitz (the paper's Assumption 2).
+    B1 : array_like of shape (r, m)
+    B2 : array_like of shape (n - r, m)
+    eps : float
+        Singular-perturbation parameter, > 0.
+    C : array_like of shape (p, n), optional
+        Output matrix acting on ``[y; z]`` (used by output-feedback designs).
+
+    Examples
+    --------
+    >>> sp = SingularlyPerturbedSystem(
+    ...     A11=[[0.0]], A12=[[1.0]], A21=[[0.0]], A22=[[-1.0]], B1=[[0.0]], B2=[[1.0]], eps=0.1)
+    >>> sp.n_slow, sp.n_fast, sp.n_inputs
+    (1, 1, 1)
+    >>> sp.slow().A
+    array([[0.]])
+    """
+
+    A11: np.ndarray
+    A12: np.ndarray
+    A21: np.ndarray
+    A22: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    eps: float
+    C: np.ndarray | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        A11 = as_matrix(self.A11, "A11")
+        check_square(A11, "A11")
+        A22 = as_matrix(self.A22, "A22")
+        check_square(A22, "A22")
+        r, nf = A11.shape[0], A22.shape[0]
+        if r == 0 or nf == 0:
+            raise ModelError(f"an SP system needs at least one slow and one fast state; found r={r}, n-r={nf}")
+        A12 = as_matrix(self.A12, "A12")
+        check_shape(A12, (r, nf), "A12", "rows of A11 by columns of A22")
+        A21 = as_matrix(self.A21, "A21")
+        check_shape(A21, (nf, r), "A21", "rows of A22 by columns of A11")
+        B1 = as_matrix(self.B1, "B1")
+        check_shape(B1, (r, B1.shape[1]), "B1", "one row per slow state")
+        m = B1.shape[1]
+        B2 = as_matrix(self.B2, "B2")
+        check_shape(B2, (nf, m), "B2", "one row per fast state, as many columns as B1")
+        eps = check_eps(self.eps)
+        margin = hurwitz_margin(A22)
+        if margin >= 0:
+            raise AssumptionError(
+                f"A22 is not Hurwitz (largest real part of its eigenvalues is {margin:.6g}): "
+                "Assumption 2 fails, so the fast subsystem is not stable and no slow model exists"
+            )
+        for name, val in (("A11", A11), ("A12", A12), ("A21", A21), ("A22", A22), ("B1", B1), ("B2", B2)):
+            object.__setattr__(self, name, val)
+        object.__setattr__(self, "eps", eps)
+        if self.C is not None:
+            C = as_matrix(self.C, "C")
+            check_shape(C, (C.shape[0], r + nf), "C", f"one column per state, n = {r + nf}")
+            object.__setattr__(self, "C", C)
+
+    # sizes ---------------------------------------------------------------
+    @property
+    def n_slow(self) -> int:
+        """Number of slow states r."""
+        return self.A11.shape[0]
+
+    @property
+    def n_fast(self) -> int:
+        """Number of fast states n - r."""
+        return self.A22.shape[0]
+
+    @property
+    def n_states(self) -> int:
+        """Number of states n."""
+        return self.n_slow + self.n_fast
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs m."""
+        return self.B1.shape[1]
+
+    @property
+    def T(self) -> np.ndarray:
+        """Slow-state selector ``[I_r, 0]`` of shape (r, n): ``y = T [y; z]``."""
+        return np.hstack([np.eye(self.n_slow), np.zeros((self.n_slow, self.n_fast))])
+
+    @property
+    def G(self) -> np.ndarray:
+        """Fast-state selector ``[0, I]`` of shape (n - r, n)."""
+        return np.hstack([np.zeros((self.n_fast, self.n_slow)), np.eye(self.n_fast)])
+
+    @property
+    def fast_bandwidth(self) -> float:
+        """Slowest fast rate ``min |eig(A22)| / eps`` in rad/s (original time)."""
+        return float(np.min(np.abs(np.linalg.eigvals(self.A22)))) / self.eps
+
+    # models ---------------------------------------------------------------
+    def full(self) -> LTISystem:
+        """Full model in the original time scale.
+
+        Returns
+        -------
+        LTISystem
+            ``A = [[A11, A12], [A21/eps, A22/eps]]`` (n, n), ``B = [B1; B2/eps]`` (n, m),
+            and ``C`` when given; the state is ``[y; z]``.
+        """
+        A = np.block([[self.A11, self.A12], [self.A21 / self.eps, self.A22 / self.eps]])
+        B = np.vstack([self.B1, self.B2 / self.eps])
+        return LTISystem(A, B, self.C)
+
+    def slow(self) -> LTISystem:
+        """Reduced slow subsystem (eps -> 0): ``As = A11 - A12 A22^-1 A21``, ``Bs = B1 - A12 A22^-1 B2``."""
+        X = np.linalg.solve(self.A22, np.hstack([self.A21, self.B2]))
+        As = self.A11 - self.A12 @ X[:, : self.n_slow]
+        Bs = self.B1 - self.A12 @ X[:, self.n_slow :]
+        return LTISystem(As, Bs)
+
+    def fast(self) -> LTISystem:
+        """Boundary-layer subsystem in fast time ``tau = t / eps``: ``dz/dtau = A22 z + B2 u``."""
+        return LTISystem(self.A22, self.B2)
+
+    def exact_slow(self) -> LTISystem:
+        """Exact slow model ``As(eps)``, ``Bs(eps)`` from the Chang decoupling (THEORY §1)."""
+        from ._decoupling import chang_decoupling
+
+        d = chang_decoupling(self)
+        return LTISystem(d.As, d.Bs)
+
+    def with_eps(self, eps: float) -> SingularlyPerturbedSystem:
+        """The same plant with another ``eps``."""
+        return dataclasses.replace(self, eps=eps)
+
+    def to_statespace(self) -> Any:
+        """The full model as a python-control ``StateSpace`` (``C`` defaults to the identity)."""
+        return self.full().to_statespace()
+
+    @classmethod
+    def from_lti(
+        cls, A: Any, B: Any = None, *, n_slow: int, C: Any = None, min_gap: float = 2.0
+    ) -> Any:
+        """Split a generic LTI plant by its slow and fast invariant subspaces.
+
+        See :func:`sptoolbox.models.decompose` (this is the same function); ``A`` may also be an
+        :class:`LTISystem` or a python-control ``StateSpace`` (then ``B``, ``C`` come from it).
+        """
+        from ._decompose import decompose
+
+        return decompose(A, B, n_slow=n_slow, C=C, min_gap=min_gap)
+
+    def __repr__(self) -> str:
+        return (
+            f"SingularlyPerturbedSystem(n_slow={self.n_slow}, n_fast={self.n_fast}, "
+            f"n_inputs={self.n_inputs}, eps={self.eps:g})"
+        )

@@ -1,0 +1,127 @@
+"""Costs of gains applied to the full eps-plant (THEORY §2)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import DimensionError
+from ..models import SingularlyPerturbedSystem
+
+__all__ = ["closed_loop", "cost_of_gain", "slow_gain_cost", "slow_to_full_gain"]
+
+
+def slow_to_full_gain(system: SingularlyPerturbedSystem, K: Any) -> np.ndarray:
+    """Express a slow-state gain ``u = -K y`` as a full-state gain ``K T`` of shape (m, n)."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    r, m = system.n_slow, system.n_inputs
+    if K.shape != (m, r):
+        raise DimensionError(f"Incompatible dimensions of K; expected {(m, r)} (inputs by slow states) but found {K.shape}")
+    return K @ system.T
+
+
+def closed_loop(system: SingularlyPerturbedSystem, K_full: np.ndarray) -> np.ndarray:
+    """Full closed-loop matrix ``A - B K_full`` in original time, shape (n, n)."""
+    full = system.full()
+    return full.A - full.B @ K_full
+
+
+def _initial_weight(n: int, x0: Any, S0: Any) -> np.ndarray:
+    if x0 is not None and S0 is not None:
+        raise DimensionError("give x0 or S0, not both")
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float).ravel()
+        if x0.shape != (n,):
+            raise DimensionError(f"Incompatible dimensions of x0; expected ({n},) but found {x0.shape}")
+        return np.outer(x0, x0)
+    if S0 is not None:
+        S0 = np.asarray(S0, dtype=float)
+        if S0.shape != (n, n):
+            raise DimensionError(f"Incompatible dimensions of S0; expected {(n, n)} but found {S0.shape}")
+        return S0
+    return np.eye(n)
+
+
+def cost_of_gain(
+    system: SingularlyPerturbedSystem,
+    K_full: Any,
+    Q_full: Any,
+    R: Any,
+    *,
+    x0: Any = None,
+    S0: Any = None,
+) -> float:
+    """Cost of the full-state feedback ``u = -K_full x`` on the full plant.
+
+    ``J = x0' X x0`` where ``Acl' X + X Acl + Q_full + K' R K = 0``; for random ``x0`` with
+    covariance ``S0`` (default ``I``), ``J = trace(S0 X)``.
+
+    Parameters
+    ----------
+    system : SingularlyPerturbedSystem
+    K_full : array_like of shape (m, n)
+    Q_full : array_like of shape (n, n)
+    R : array_like of shape (m, m)
+    x0 : array_like of shape (n,), optional
+    S0 : array_like of shape (n, n), optional
+
+    Returns
+    -------
+    float
+        The cost; ``inf`` when the closed loop is not Hurwitz.
+    """
+    n, m = system.n_states, system.n_inputs
+    K_full = np.atleast_2d(np.asarray(K_full, dtype=float))
+    if K_full.shape != (m, n):
+        raise DimensionError(f"Incompatible dimensions of K_full; expected {(m, n)} but found {K_full.shape}")
+    W = _initial_weight(n, x0, S0)
+    Acl = closed_loop(system, K_full)
+    if np.linalg.eigvals(Acl).real.max() >= 0:
+        return float("inf")
+    Qcl = np.asarray(Q_full, dtype=float) + K_full.T @ np.asarray(R, dtype=float) @ K_full
+    X = sla.solve_continuous_lyapunov(Acl.T, -Qcl)
+    return float(np.sum(W * X))
+
+
+def slow_gain_cost(
+    system: SingularlyPerturbedSystem,
+    K: Any,
+    Q: Any,
+    R: Any,
+    *,
+    x0: Any = None,
+    S0: Any = None,
+) -> float:
+    """Cost of the slow-state feedback ``u = -K y`` on the full plant (THEORY §2).
+
+    Uses the slow weight ``T'(Q + K'RK)T``, i.e. the paper's y-only cost. For a cost with
+    weight on ``z``, call :func:`cost_of_gain` with ``slow_to_full_gain(system, K)``.
+
+    Parameters
+    ----------
+    system : SingularlyPerturbedSystem
+    K : array_like of shape (m, r)
+    Q : array_like of shape (r, r)
+    R : array_like of shape (m, m)
+    x0 : array_like of shape (n,), optional
+        Without ``x0`` or ``S0`` the cost is the expectation over ``x0 ~ N(0, I)``.
+    S0 : array_like of shape (n, n), optional
+
+    Returns
+    -------
+    float
+        ``inf`` when ``u = -K y`` does not stabilize the full plant.
+
+    Examples
+    --------
+    >>> from sptoolbox.models import load_model
+    >>> plant = load_model("chow-kokotovic")
+    >>> round(slow_gain_cost(plant.system, [[3.16228, 1.99620]], 10 * np.eye(2), [[1.0]],
+    ...                      x0=plant.design.x0), 3)
+    7.784
+    """
+    Kf = slow_to_full_gain(system, K)
+    T = system.T
+    return cost_of_gain(system, Kf, T.T @ np.asarray(Q, dtype=float) @ T, R, x0=x0, S0=S0)

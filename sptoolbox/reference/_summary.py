@@ -1,0 +1,135 @@
+"""All model-based references of a plant at once (what ``sptoolbox reference`` prints)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..models import Plant
+from ._costs import cost_of_gain, slow_gain_cost, slow_to_full_gain
+from ._designs import CompositeSolution, GainPerturbation, composite_control, full_lqr, gain_perturbation, slow_lqr
+from ._lqr import LQRSolution
+
+__all__ = ["ReferenceSummary", "reference_summary", "eigs_to_list"]
+
+
+def eigs_to_list(values: np.ndarray) -> list[list[float]]:
+    """Eigenvalues as ``[re, im]`` pairs sorted by real part (JSON has no complex numbers)."""
+    vals = sorted(np.asarray(values, dtype=complex).ravel(), key=lambda z: (z.real, z.imag))
+    return [[float(z.real), float(z.imag)] for z in vals]
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceSummary:
+    """Ground truth for a plant: the designs learned gains are judged against.
+
+    Attributes
+    ----------
+    plant : Plant
+    slow : LQRSolution
+        Kbar, Pbar, Jbar (``Jbar = y0' Pbar y0``, or ``trace(Pbar)`` without ``x0``).
+    J_slow_on_full : float
+        Cost of ``u = -Kbar y`` on the full plant with the slow weights ``T'QT`` (THEORY §2).
+    J_slow_on_full_Qfull : float
+        The same gain's cost with the full-state weights ``Q_full``, ``R_full``.
+    full : LQRSolution
+        Full-order optimum with ``Q_full``, ``R_full`` (gain on ``[y; z]``).
+    composite : CompositeSolution
+    J_composite : float
+        Cost of the composite controller with ``Q_full``, ``R_full``.
+    perturbation : GainPerturbation or None
+        First-order ``dK`` and the exact-slow-model gain (``None`` when the Chang decoupling
+        does not converge at this eps).
+    """
+
+    plant: Plant
+    slow: LQRSolution
+    J_slow_on_full: float
+    J_slow_on_full_Qfull: float
+    full: LQRSolution
+    composite: CompositeSolution
+    J_composite: float
+    perturbation: GainPerturbation | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary; the keys are documented in docs/cli.md."""
+        p = self.plant
+        s = p.system
+        x_coords = p.decomposition is not None
+
+        def full_gain(K: np.ndarray) -> list[list[float]]:
+            return (p.gain_to_original(K) if x_coords else K).tolist()
+
+        out: dict[str, Any] = {
+            "system": p.name,
+            "source": p.source,
+            "kind": p.kind,
+            "eps": s.eps,
+            "n_slow": s.n_slow,
+            "n_fast": s.n_fast,
+            "n_inputs": s.n_inputs,
+            "state_coordinates": "x" if x_coords else "[y; z]",
+            "x0": None if p.design.x0 is None else p.design.x0.tolist(),
+            "cost_initial_state": "x0" if p.design.x0 is not None else "expected over x0 ~ N(0, I)",
+            "design_defaults": list(p.design.defaults),
+            "As": s.slow().A.tolist(),
+            "Bs": s.slow().B.tolist(),
+            "K_slow": self.slow.K.tolist(),
+            "P_slow": self.slow.P.tolist(),
+            "J_slow": self.slow.J,
+            "J_slow_on_full": _num(self.J_slow_on_full),
+            "J_slow_on_full_Qfull": _num(self.J_slow_on_full_Qfull),
+            "K_full": full_gain(self.full.K),
+            "J_full": self.full.J,
+            "K_composite": full_gain(self.composite.K),
+            "K_composite_fast": self.composite.Kf.tolist(),
+            "J_composite": _num(self.J_composite),
+            "eig_slow": eigs_to_list(np.linalg.eigvals(s.slow().A)),
+            "eig_fast": eigs_to_list(np.linalg.eigvals(s.A22) / s.eps),
+            "poles_slow_closed_loop": eigs_to_list(self.slow.poles),
+        }
+        if self.perturbation is not None:
+            out["dK_first_order"] = self.perturbation.dK.tolist()
+            out["K_exact_slow"] = self.perturbation.K_exact.tolist()
+        if x_coords:
+            out["T"] = p.decomposition.T.tolist()
+            out["eps_estimate"] = p.decomposition.eps_estimate
+        return out
+
+
+def _num(x: float) -> float | str:
+    """JSON has no inf: unstable closed loops report the string "inf"."""
+    return x if np.isfinite(x) else "inf"
+
+
+def reference_summary(plant: Plant) -> ReferenceSummary:
+    """Compute every model-based reference for ``plant`` (slow, full, composite, dK).
+
+    Parameters
+    ----------
+    plant : Plant
+        From :func:`sptoolbox.models.load_model` or the catalogue.
+
+    Returns
+    -------
+    ReferenceSummary
+    """
+    from ..errors import ComputationError
+
+    s, d = plant.system, plant.design
+    x0 = d.x0
+    y0 = None if x0 is None else s.T @ x0
+    slow = slow_lqr(s, d.Q, d.R, y0=y0)
+    J_sf = slow_gain_cost(s, slow.K, d.Q, d.R, x0=x0)
+    J_sf_full = cost_of_gain(s, slow_to_full_gain(s, slow.K), d.Q_full, d.R_full, x0=x0)
+    full = full_lqr(s, d.Q_full, d.R_full, x0=x0)
+    comp = composite_control(s, d.Q_full, d.R_full)
+    J_c = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0)
+    try:
+        pert = gain_perturbation(s, d.Q, d.R)
+    except ComputationError:
+        pert = None
+    return ReferenceSummary(plant=plant, slow=slow, J_slow_on_full=J_sf, J_slow_on_full_Qfull=J_sf_full,
+                            full=full, composite=comp, J_composite=J_c, perturbation=pert)
