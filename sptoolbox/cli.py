@@ -62,9 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
-    p = sub.add_parser("reference", help="model-based references of a plant: slow LQR, full LQR, composite",
-                       description="Compute Kbar, Pbar, Jbar, the cost of Kbar on the full plant, the full "
-                       "LQR optimum, the composite controller and the first-order gain perturbation.")
+    p = sub.add_parser(
+        "reference",
+        help="model-based references of a plant: slow LQR, full LQR, composite",
+        description="Compute Kbar, Pbar, Jbar, the cost of Kbar on the full plant, the full "
+        "LQR optimum, the composite controller and the first-order gain perturbation.",
+    )
     p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
     p.add_argument("--eps", type=_positive_float, help="override the plant's eps")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -149,7 +152,10 @@ def _cmd_reference(args: argparse.Namespace) -> int:
         ("eig fast A22/eps", fmt_eigs(data["eig_fast"])),
         ("Kbar (slow LQR)", fmt_matrix(data["K_slow"])),
         ("Jbar", f"{data['J_slow']:.6g}"),
-        ("J of Kbar on full plant", f"{data['J_slow_on_full']:.6g}" if data["J_slow_on_full"] != "inf" else "inf"),
+        (
+            "J of Kbar on full plant",
+            f"{data['J_slow_on_full']:.6g}" if data["J_slow_on_full"] != "inf" else "inf",
+        ),
         ("K full LQR", fmt_matrix(data["K_full"])),
         ("J full optimum", f"{data['J_full']:.6g}"),
         ("K composite", fmt_matrix(data["K_composite"])),

@@ -20,7 +20,9 @@ def chow_kokotovic():
     return load_model("chow-kokotovic")
 
 
-def random_sp_system(rng: np.random.Generator, r: int, nf: int, m: int, eps: float) -> SingularlyPerturbedSystem:
+def random_sp_system(
+    rng: np.random.Generator, r: int, nf: int, m: int, eps: float
+) -> SingularlyPerturbedSystem:
     """A random SP system whose fast block is comfortably Hurwitz."""
     A22 = rng.normal(size=(nf, nf))
     A22 = A22 - (np.max(np.linalg.eigvals(A22).real) + 0.5 + rng.uniform()) * np.eye(nf)

@@ -53,7 +53,9 @@ def as_vector(value: Any, name: str) -> np.ndarray:
     if arr.ndim != 1:
         raise DimensionError(f"{name} must be a vector; found an array of shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ModelError(f"{name} has a non-finite entry (NaN or inf) at index {int(np.argmax(~np.isfinite(arr)))}")
+        raise ModelError(
+            f"{name} has a non-finite entry (NaN or inf) at index {int(np.argmax(~np.isfinite(arr)))}"
+        )
     arr.setflags(write=False)
     return arr
 

@@ -159,7 +159,9 @@ def decompose(
         gap = np.inf if lo == 0 else hi / lo
     Tcal = np.vstack([T_, G_])
     if np.linalg.cond(Tcal) > 1e12:
-        raise DimensionError("[T; G] is singular (condition > 1e12): T and G must together span the state space")
+        raise DimensionError(
+            "[T; G] is singular (condition > 1e12): T and G must together span the state space"
+        )
     eps_estimate = float(lo / hi) if hi > 0 else np.inf
     if eps is None:
         # All-zero slow eigenvalues give no ratio: put the fast rates at unit modulus instead.

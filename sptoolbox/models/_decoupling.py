@@ -83,19 +83,19 @@ def chang_decoupling(
     r, nf = system.n_slow, system.n_fast
     lu = sla.lu_factor(A22)
     L = sla.lu_solve(lu, A21)
-    for it in range(1, max_iter + 1):
+    it, converged = 0, False
+    while it < max_iter and not converged:
+        it += 1
         L_new = sla.lu_solve(lu, A21 + eps * L @ (A11 - A12 @ L))
         if not np.all(np.isfinite(L_new)):
             break
-        step = np.linalg.norm(L_new - L)
+        converged = bool(np.linalg.norm(L_new - L) <= tol * max(1.0, np.linalg.norm(L_new)))
         L = L_new
-        if step <= tol * max(1.0, np.linalg.norm(L)):
-            break
-    else:
-        it = max_iter + 1
     residual = A22 @ L - A21 - eps * L @ (A11 - A12 @ L)
-    if it > max_iter or not np.all(np.isfinite(L)) or np.linalg.norm(residual) > 1e-8 * max(
-        1.0, np.linalg.norm(A21)
+    if (
+        it > max_iter
+        or not np.all(np.isfinite(L))
+        or np.linalg.norm(residual) > 1e-8 * max(1.0, np.linalg.norm(A21))
     ):
         raise ComputationError(
             f"the Chang decoupling equation for L did not converge at eps = {eps:g}: "

@@ -60,7 +60,9 @@ class Design:
         defaults = []
         if values.get("Q") is None:
             defaults.append("Q")
-        Q = weight_matrix(values.get("Q", 1.0) if values.get("Q") is not None else 1.0, r, "Q", definite=False)
+        Q = weight_matrix(
+            values.get("Q", 1.0) if values.get("Q") is not None else 1.0, r, "Q", definite=False
+        )
         if values.get("R") is None:
             defaults.append("R")
         R = weight_matrix(values.get("R") if values.get("R") is not None else 1.0, m, "R", definite=True)
@@ -88,8 +90,9 @@ class Design:
         if K0_full is not None:
             K0_full = as_matrix(K0_full, "K0_full")
             check_shape(K0_full, (m, n), "K0_full", "inputs by states")
-        return cls(Q=Q, R=R, x0=x0, K0=K0, Q_full=Q_full, R_full=R_full, K0_full=K0_full,
-                   defaults=tuple(defaults))
+        return cls(
+            Q=Q, R=R, x0=x0, K0=K0, Q_full=Q_full, R_full=R_full, K0_full=K0_full, defaults=tuple(defaults)
+        )
 
     def to_dict(self, *, include_defaults: bool = False) -> dict[str, Any]:
         """Nested-list form of the fields (``None`` fields and, by default, defaulted fields omitted)."""

@@ -98,12 +98,16 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
     if kind == "clustered_network":
         raise ModelFileError(f"{source}: kind 'clustered_network' is not supported yet by this version")
     if kind not in _OPTIONAL:
-        raise ModelFileError(f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti'")
+        raise ModelFileError(
+            f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti'"
+        )
     required = _SP_KEYS if kind == "singularly_perturbed" else _LTI_KEYS
     allowed = required | _COMMON | _OPTIONAL[kind]
     unknown = sorted(set(data) - allowed)
     if unknown:
-        raise ModelFileError(f"{source}: unknown key(s) {unknown} for kind {kind!r}; allowed: {sorted(allowed)}")
+        raise ModelFileError(
+            f"{source}: unknown key(s) {unknown} for kind {kind!r}; allowed: {sorted(allowed)}"
+        )
     missing = sorted(required - set(data))
     if missing:
         raise ModelFileError(f"{source}: missing key(s) {missing} for kind {kind!r}")
@@ -132,8 +136,13 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
                 raise ModelError(f"n_slow must be an integer; found {n_slow!r}")
             scale_eps = eps if eps is not None else data.get("eps")
             decomposition = decompose(
-                as_matrix(data["A"], "A"), as_matrix(data["B"], "B"), n_slow=n_slow, T=data.get("T"),
-                G=data.get("G"), C=data.get("C"), eps=scale_eps,
+                as_matrix(data["A"], "A"),
+                as_matrix(data["B"], "B"),
+                n_slow=n_slow,
+                T=data.get("T"),
+                G=data.get("G"),
+                C=data.get("C"),
+                eps=scale_eps,
             )
             system = decomposition.system
             design = _design_in_sp_coordinates(design_raw, decomposition, system)
@@ -141,8 +150,16 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         raise
     except SptoolboxError as exc:
         raise _wrap(exc, source) from None
-    return Plant(system=system, design=design, name=name, kind=kind, decomposition=decomposition,
-                 source=source, description=data.get("description", ""), raw=dict(data))
+    return Plant(
+        system=system,
+        design=design,
+        name=name,
+        kind=kind,
+        decomposition=decomposition,
+        source=source,
+        description=data.get("description", ""),
+        raw=dict(data),
+    )
 
 
 def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyPerturbedSystem) -> Design:
@@ -210,7 +227,9 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ModelFileError(f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+            raise ModelFileError(
+                f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
+            ) from None
     else:
         raise ModelFileError(f"{key}: unknown model-file extension {suffix!r}; expected .toml or .json")
     return parse_model(data, source=key, eps=eps)

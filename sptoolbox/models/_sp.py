@@ -76,7 +76,9 @@ class SingularlyPerturbedSystem:
         check_square(A22, "A22")
         r, nf = A11.shape[0], A22.shape[0]
         if r == 0 or nf == 0:
-            raise ModelError(f"an SP system needs at least one slow and one fast state; found r={r}, n-r={nf}")
+            raise ModelError(
+                f"an SP system needs at least one slow and one fast state; found r={r}, n-r={nf}"
+            )
         A12 = as_matrix(self.A12, "A12")
         check_shape(A12, (r, nf), "A12", "rows of A11 by columns of A22")
         A21 = as_matrix(self.A21, "A21")
@@ -178,9 +180,7 @@ class SingularlyPerturbedSystem:
         return self.full().to_statespace()
 
     @classmethod
-    def from_lti(
-        cls, A: Any, B: Any = None, *, n_slow: int, C: Any = None, min_gap: float = 2.0
-    ) -> Any:
+    def from_lti(cls, A: Any, B: Any = None, *, n_slow: int, C: Any = None, min_gap: float = 2.0) -> Any:
         """Split a generic LTI plant by its slow and fast invariant subspaces.
 
         See :func:`sptoolbox.models.decompose` (this is the same function); ``A`` may also be an

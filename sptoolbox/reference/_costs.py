@@ -18,7 +18,9 @@ def slow_to_full_gain(system: SingularlyPerturbedSystem, K: Any) -> np.ndarray:
     K = np.atleast_2d(np.asarray(K, dtype=float))
     r, m = system.n_slow, system.n_inputs
     if K.shape != (m, r):
-        raise DimensionError(f"Incompatible dimensions of K; expected {(m, r)} (inputs by slow states) but found {K.shape}")
+        raise DimensionError(
+            f"Incompatible dimensions of K; expected {(m, r)} (inputs by slow states) but found {K.shape}"
+        )
     return K @ system.T
 
 

@@ -12,8 +12,14 @@ from ..models import SingularlyPerturbedSystem
 from ..models._checks import weight_matrix
 from ._lqr import LQRSolution, lqr
 
-__all__ = ["slow_lqr", "full_lqr", "CompositeSolution", "composite_control", "GainPerturbation",
-           "gain_perturbation"]
+__all__ = [
+    "slow_lqr",
+    "full_lqr",
+    "CompositeSolution",
+    "composite_control",
+    "GainPerturbation",
+    "gain_perturbation",
+]
 
 
 def slow_lqr(system: SingularlyPerturbedSystem, Q: Any, R: Any, *, y0: Any = None) -> LQRSolution:
@@ -120,8 +126,14 @@ def composite_control(system: SingularlyPerturbedSystem, Q_full: Any, R: Any) ->
     Ns = Mx.T @ Qf @ Mu
     Rs = R_ + Mu.T @ Qf @ Mu
     slow = system.slow()
-    slow_sol = lqr(slow.A, slow.B, 0.5 * (Qs + Qs.T), 0.5 * (Rs + Rs.T), Ns if np.any(Ns) else None,
-                   name="the composite slow problem (As, Bs)")
+    slow_sol = lqr(
+        slow.A,
+        slow.B,
+        0.5 * (Qs + Qs.T),
+        0.5 * (Rs + Rs.T),
+        Ns if np.any(Ns) else None,
+        name="the composite slow problem (As, Bs)",
+    )
     Ks = slow_sol.K
     Qz = Qf[r:, r:]
     if np.allclose(Qz, 0):

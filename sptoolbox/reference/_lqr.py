@@ -124,7 +124,9 @@ def lqr(
     K = np.linalg.solve(R, B.T @ P + N_.T)
     poles = np.linalg.eigvals(A - B @ K)
     if not np.all(np.isfinite(P)) or poles.real.max(initial=-np.inf) >= 0:
-        raise SolverError(f"the Riccati solution for {name} is not stabilizing (max Re pole {poles.real.max():.3g})")
+        raise SolverError(
+            f"the Riccati solution for {name} is not stabilizing (max Re pole {poles.real.max():.3g})"
+        )
     if x0 is None:
         J = float(np.trace(P))
     else:

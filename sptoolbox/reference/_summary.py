@@ -9,7 +9,14 @@ import numpy as np
 
 from ..models import Plant
 from ._costs import cost_of_gain, slow_gain_cost, slow_to_full_gain
-from ._designs import CompositeSolution, GainPerturbation, composite_control, full_lqr, gain_perturbation, slow_lqr
+from ._designs import (
+    CompositeSolution,
+    GainPerturbation,
+    composite_control,
+    full_lqr,
+    gain_perturbation,
+    slow_lqr,
+)
 from ._lqr import LQRSolution
 
 __all__ = ["ReferenceSummary", "reference_summary", "eigs_to_list"]
@@ -131,5 +138,13 @@ def reference_summary(plant: Plant) -> ReferenceSummary:
         pert = gain_perturbation(s, d.Q, d.R)
     except ComputationError:
         pert = None
-    return ReferenceSummary(plant=plant, slow=slow, J_slow_on_full=J_sf, J_slow_on_full_Qfull=J_sf_full,
-                            full=full, composite=comp, J_composite=J_c, perturbation=pert)
+    return ReferenceSummary(
+        plant=plant,
+        slow=slow,
+        J_slow_on_full=J_sf,
+        J_slow_on_full_Qfull=J_sf_full,
+        full=full,
+        composite=comp,
+        J_composite=J_c,
+        perturbation=pert,
+    )

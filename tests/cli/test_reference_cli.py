@@ -1,0 +1,118 @@
+"""`sptoolbox reference`: JSON contract, exit codes, one-line errors, fast --help."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from numpy.testing import assert_allclose
+
+from sptoolbox.cli import main
+
+REQUIRED_KEYS = {
+    "K_slow",
+    "P_slow",
+    "J_slow",
+    "J_slow_on_full",
+    "K_full",
+    "J_full",
+    "K_composite",
+    "J_composite",
+    "eig_slow",
+    "eig_fast",
+}
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_reference_json_paper_numbers(capsys):
+    code, out, err = run(capsys, "reference", "chow-kokotovic", "--json")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert REQUIRED_KEYS <= set(data)
+    # Paper Section 7.1: Kbar = [3.1623, 1.9962], Jbar = 7.2950; Kbar on the full plant: 7.7845
+    assert_allclose(data["K_slow"], [[3.1623, 1.9962]], atol=5e-5)
+    assert_allclose(data["J_slow"], 7.2950, atol=5e-5)
+    assert_allclose(data["J_slow_on_full"], 7.7845, atol=5e-5)
+    assert data["J_full"] <= data["J_composite"] <= data["J_slow_on_full"] + 1e-12
+
+
+def test_reference_eps_override(capsys):
+    code, out, _ = run(capsys, "reference", "chow-kokotovic", "--eps", "0.001", "--json")
+    assert code == 0 and json.loads(out)["eps"] == 0.001
+
+
+def test_reference_table(capsys):
+    code, out, _ = run(capsys, "reference", "chow-kokotovic")
+    assert code == 0
+    assert "Kbar (slow LQR)" in out and "3.1623" in out
+
+
+def test_reference_from_file(capsys, tmp_path):
+    from sptoolbox.models import load_model, save_model
+
+    path = tmp_path / "ck.toml"
+    save_model(load_model("chow-kokotovic"), path)
+    code, out, _ = run(capsys, "reference", str(path), "--json")
+    assert code == 0 and json.loads(out)["system"] == "chow-kokotovic"
+
+
+@pytest.mark.parametrize(
+    "content, suffix, needle",
+    [
+        ('{"kind": "lti"}', ".json", "missing key(s) ['A', 'B']"),
+        ("not json", ".json", "not valid JSON"),
+        (
+            '{"kind": "singularly_perturbed", "eps": 0.1, "A11": [[0]], "A12": [[1]], "A21": [[0]], '
+            '"A22": [[1]], "B1": [[0]], "B2": [[1]]}',
+            ".json",
+            "Assumption 2 fails",
+        ),
+        (
+            '{"kind": "singularly_perturbed", "eps": 0.1, "A11": [[1]], "A12": [[0]], "A21": [[0]], '
+            '"A22": [[-1]], "B1": [[0]], "B2": [[1]]}',
+            ".json",
+            "not stabilizable",
+        ),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys, tmp_path, content, suffix, needle):
+    path = tmp_path / f"bad{suffix}"
+    path.write_text(content)
+    code, out, err = run(capsys, "reference", str(path), "--json")
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1
+    assert needle in err
+
+
+def test_missing_system(capsys):
+    code, _, err = run(capsys, "reference", "nope.toml")
+    assert code == 2 and "no such file or built-in example" in err
+
+
+def test_bad_eps_argument(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["reference", "chow-kokotovic", "--eps", "0"])
+    assert info.value.code == 2
+
+
+def test_help_is_fast_and_lazy():
+    # --help must not import numpy/scipy/control/cvxpy/casadi/matplotlib (brief: < 0.5 s).
+    code = (
+        "import sys, time; t = time.perf_counter(); from sptoolbox.cli import build_parser; "
+        "build_parser(); heavy = [m for m in ('numpy', 'scipy', 'control', 'cvxpy', 'casadi', "
+        "'matplotlib') if m in sys.modules]; print(heavy)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_console_script_help_runs():
+    proc = subprocess.run([sys.executable, "-m", "sptoolbox.cli", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "reference" in proc.stdout
