@@ -1,0 +1,386 @@
+"""Data matrices of the off-policy Kleinman iteration (Jiang & Jiang 2012; paper Algorithm 1, step 1).
+
+Only numpy and the toolbox's exceptions are used here: this module sees sampled data, never a model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sptoolbox.errors import DataError, RankError
+
+__all__ = ["DataMatrices", "build_data_matrices", "as_signal"]
+
+# Relative tolerance on the uniformity of the time stamps and on "interval is a multiple of the spacing".
+_TIME_RTOL = 1e-6
+# |signal| growing by more than this factor between the start and the end of the record means the behaviour
+# policy is destabilizing: the data would be dominated by one exponential mode and the quadrature by round-off.
+_GROWTH_LIMIT = 1e3
+# Fraction of the record (each end) compared by the growth check.
+_GROWTH_WINDOW = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class DataMatrices:
+    """Interval data of one trajectory, ready for :func:`kleinman_offpolicy`.
+
+    Row ``i`` belongs to the learning interval ``[t_i, t_i + interval]``; the intervals are consecutive and do not
+    overlap. The symmetric monomials are ``y_a y_b`` for ``a <= b`` in ``numpy.triu_indices(r)`` order, the
+    input products ``y_a u_j`` are ordered ``a * m + j`` (the order of ``y ⊗ u``).
+
+    Attributes
+    ----------
+    delta_sym : ndarray of shape (n_intervals, r(r+1)/2)
+        ``y_a y_b`` at the end of each interval minus its value at the start.
+    I_sym : ndarray of shape (n_intervals, r(r+1)/2)
+        Integral of ``y_a y_b`` over each interval.
+    I_yu : ndarray of shape (n_intervals, r m)
+        Integral of ``y_a u_j`` over each interval.
+    interval : float
+        Length of a learning interval, in seconds.
+    spacing : float
+        Sample spacing of the record, in seconds.
+    n_sub : int
+        Samples spacings per interval (``interval / spacing``).
+    rule : {"simpson", "trapezoid"}
+        Quadrature used: composite Simpson when ``n_sub`` is even, composite trapezoid otherwise.
+    t_start, t_end : float
+        Time span covered by the intervals (after the discard window).
+    rank : int
+        Numerical rank of the column-normalized ``[I_sym, I_yu]``.
+    condition : float
+        Its 2-norm condition number (``inf`` when rank-deficient).
+    n_signal, n_inputs : int
+        Signal columns ``r`` and input columns ``m``.
+    signal_name : str
+        Name of the signal used in messages (``"y"`` for the slow state, ``"x"`` for the full state).
+    """
+
+    delta_sym: np.ndarray = field(repr=False)
+    I_sym: np.ndarray = field(repr=False)
+    I_yu: np.ndarray = field(repr=False)
+    interval: float
+    spacing: float
+    n_sub: int
+    rule: str
+    t_start: float
+    t_end: float
+    rank: int
+    condition: float
+    n_signal: int
+    n_inputs: int
+    signal_name: str = "y"
+
+    @property
+    def n_intervals(self) -> int:
+        """Number of learning intervals (rows)."""
+        return self.delta_sym.shape[0]
+
+    @property
+    def n_sym(self) -> int:
+        """Number of symmetric monomials ``r(r+1)/2``."""
+        return self.delta_sym.shape[1]
+
+    @property
+    def unknowns(self) -> int:
+        """Unknowns per Kleinman iteration: ``r(r+1)/2 + r m``."""
+        return self.n_sym + self.I_yu.shape[1]
+
+    @property
+    def n_features(self) -> int:
+        """Columns of :attr:`Z`: ``r(r+1) + r m``."""
+        return 2 * self.n_sym + self.I_yu.shape[1]
+
+    @property
+    def exploration_time(self) -> float:
+        """Seconds of data used: ``n_intervals * interval``."""
+        return self.n_intervals * self.interval
+
+    @property
+    def Z(self) -> np.ndarray:
+        """The data-dependent block ``[delta_sym, I_sym, I_yu]``, of shape (n_intervals, n_features)."""
+        return np.hstack([self.delta_sym, self.I_sym, self.I_yu])
+
+
+def as_signal(values: object, name: str, n_rows: int | None = None) -> np.ndarray:
+    """Convert sampled data to a finite float array of shape (N, columns).
+
+    A 1-D array is read as a single column. Raises :class:`DataError` for other ranks, for a row count different
+    from ``n_rows`` and for NaN or inf samples.
+    """
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2:
+        raise DataError(f"{name} must be an array of shape (n_samples, n_columns); got shape {arr.shape}")
+    if arr.shape[1] == 0:
+        raise DataError(f"{name} has no columns (shape {arr.shape})")
+    if n_rows is not None and arr.shape[0] != n_rows:
+        raise DataError(f"{name} has {arr.shape[0]} rows but t has {n_rows} samples")
+    _check_finite(arr, name)
+    return arr
+
+
+def _check_finite(arr: np.ndarray, name: str) -> None:
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        rows = np.flatnonzero(bad.reshape(arr.shape[0], -1).any(axis=1))
+        raise DataError(
+            f"{name} contains {int(bad.sum())} non-finite value(s) (NaN or inf), first in row {int(rows[0])}"
+        )
+
+
+def _check_time(t: np.ndarray) -> float:
+    """Validate the time stamps and return the uniform sample spacing."""
+    if t.ndim != 1:
+        raise DataError(f"t must be a 1-D array of time stamps; got shape {t.shape}")
+    if t.size < 2:
+        raise DataError(f"t has {t.size} sample(s); at least 2 are needed")
+    _check_finite(t[:, None], "t")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.flatnonzero(dt <= 0)[0])
+        raise DataError(f"time stamps are not strictly increasing: t[{i + 1}] = {t[i + 1]:g} <= t[{i}] = {t[i]:g}")
+    spacing = (t[-1] - t[0]) / (t.size - 1)
+    spread = float(np.max(np.abs(dt - spacing)) / spacing)
+    if spread > _TIME_RTOL:
+        raise DataError(
+            f"time stamps are unevenly spaced: spacing ranges from {dt.min():.6g} to {dt.max():.6g} s "
+            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}); resample to a uniform grid"
+        )
+    return float(spacing)
+
+
+def _check_growth(t: np.ndarray, y: np.ndarray, name: str) -> None:
+    """Reject records whose norm grows by orders of magnitude (a destabilizing behaviour policy)."""
+    norms = np.linalg.norm(y, axis=1)
+    w = max(1, int(np.ceil(_GROWTH_WINDOW * norms.size)))
+    first, last = float(norms[:w].max()), float(norms[-w:].max())
+    # A record that starts exactly at rest gives no reference level; the check then cannot judge growth.
+    if first > 0.0 and last > _GROWTH_LIMIT * first:
+        raise DataError(
+            f"the behaviour policy K0 does not stabilize the plant: |{name}| grew from {first:.3g} to "
+            f"{last:.3g} over the record (t = {t[0]:g} .. {t[-1]:g} s)"
+        )
+
+
+def _quadrature_weights(n_sub: int, h: float) -> tuple[np.ndarray, str]:
+    """Weights of the n_sub + 1 samples of one interval: Simpson if n_sub is even, trapezoid otherwise."""
+    if n_sub % 2 == 0:
+        w = np.ones(n_sub + 1)
+        w[1:-1:2] = 4.0
+        w[2:-1:2] = 2.0
+        return w * (h / 3.0), "simpson"
+    w = np.ones(n_sub + 1)
+    w[0] = w[-1] = 0.5
+    return w * h, "trapezoid"
+
+
+def _bandwidth(u: np.ndarray, h: float) -> float:
+    """Angular frequency (rad/s) below which 99 % of the non-constant energy of every input column lies."""
+    uc = u - u.mean(axis=0)
+    # A Hann window keeps the leakage of a non-integer number of periods from posing as bandwidth.
+    power = np.abs(np.fft.rfft(uc * np.hanning(u.shape[0])[:, None], axis=0)) ** 2
+    freqs = 2.0 * np.pi * np.fft.rfftfreq(u.shape[0], d=h)
+    total = power.sum(axis=0)
+    band = 0.0
+    for j in np.flatnonzero(total > 0):
+        cum = np.cumsum(power[:, j]) / total[j]
+        band = max(band, float(freqs[min(int(np.searchsorted(cum, 0.99)), freqs.size - 1)]))
+    return band
+
+
+def _is_linear_feedback(y: np.ndarray, u: np.ndarray) -> bool:
+    """Whether u = G y to round-off while y itself is rich, i.e. the record carries no exploration at all.
+
+    When y spans fewer than r dimensions (too little bandwidth) u may lie in its span for that reason alone.
+    """
+    G, _, rank_y, _ = np.linalg.lstsq(y, u, rcond=None)
+    if rank_y < y.shape[1]:
+        return False
+    return bool(np.linalg.norm(u - y @ G) <= 1e-8 * max(np.linalg.norm(u), np.finfo(float).tiny))
+
+
+def _numerical_rank(M: np.ndarray) -> tuple[int, float]:
+    """Rank and condition number of M after scaling every column to unit norm.
+
+    Column scaling makes the rank decision independent of the units of y and u (numpy's default relative
+    threshold ``s_max * max(M.shape) * eps`` is then applied).
+    """
+    norms = np.linalg.norm(M, axis=0)
+    Mn = M / np.where(norms > 0, norms, 1.0)
+    s = np.linalg.svd(Mn, compute_uv=False)
+    if s.size == 0 or s[0] == 0.0:
+        return 0, float("inf")
+    rank = int(np.sum(s > s[0] * max(M.shape) * np.finfo(float).eps))
+    condition = float(s[0] / s[-1]) if rank == min(M.shape) else float("inf")
+    return rank, condition
+
+
+def build_data_matrices(
+    t: object,
+    y: object,
+    u: object,
+    *,
+    interval: float | None = None,
+    discard: float = 0.0,
+    signal_name: str = "y",
+    check_rank: bool = True,
+) -> DataMatrices:
+    """Build the interval data matrices of the off-policy Kleinman iteration from one sampled trajectory.
+
+    For each learning interval ``[t_i, t_i + T]`` (consecutive, non-overlapping, starting after the discard
+    window) this computes the increment of the quadratic monomials ``y_a y_b`` (``a <= b``: the symmetric
+    parametrization, ``r(r+1)/2`` of them) and the integrals of ``y_a y_b`` and of ``y ⊗ u``. The integrals use
+    the fine samples inside each interval: composite Simpson when ``T / spacing`` is even, composite trapezoid
+    otherwise (so choose an even number of samples per interval for fourth-order accuracy).
+
+    Parameters
+    ----------
+    t : array_like of shape (N,)
+        Strictly increasing, uniformly spaced time stamps (relative tolerance 1e-6), in seconds.
+    y : array_like of shape (N, r)
+        The fed-back signal (slow state, full state, estimate...). A 1-D array is one column.
+    u : array_like of shape (N, m)
+        The input actually applied, exploration included. A 1-D array is one column.
+    interval : float, optional
+        Learning interval ``T`` in seconds; an integer multiple of the sample spacing. Default: the spacing.
+    discard : float, default 0.0
+        Seconds of initial data dropped, e.g. the boundary-layer transient of the fast states (paper Remark 2).
+    signal_name : str, default "y"
+        Name of the signal in error messages.
+    check_rank : bool, default True
+        Raise :class:`RankError` when the rank condition fails (the rank is computed either way).
+
+    Returns
+    -------
+    DataMatrices
+        The interval data with their rank and condition number.
+
+    Raises
+    ------
+    DataError
+        Non-finite samples, bad time stamps, mismatched shapes, an interval that is not a multiple of the
+        spacing, a discard window leaving no complete interval, or a record whose norm grows by orders of
+        magnitude (destabilizing behaviour policy).
+    RankError
+        Fewer intervals than unknowns ``r(r+1)/2 + r m``, or ``[I_sym, I_yu]`` numerically rank-deficient.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 10.0, 1001)
+    >>> u = np.sin(t)
+    >>> x = (np.sin(t) - np.cos(t) + np.exp(-t)) / 2   # x' = -x + u, x(0) = 0
+    >>> data = build_data_matrices(t, x, u, interval=0.1)
+    >>> data.n_intervals, data.unknowns, data.rule, data.rank
+    (100, 2, 'simpson', 2)
+    """
+    t_arr = np.asarray(t, dtype=float)
+    h = _check_time(t_arr)
+    n = t_arr.size
+    ys = as_signal(y, signal_name, n)
+    us = as_signal(u, "u", n)
+    r, m = ys.shape[1], us.shape[1]
+
+    if interval is None:
+        interval = h
+    interval = float(interval)
+    if not np.isfinite(interval) or interval <= 0:
+        raise DataError(f"interval must be a positive number of seconds; got {interval!r}")
+    ratio = interval / h
+    n_sub = int(round(ratio))
+    if n_sub < 1 or abs(ratio - n_sub) > _TIME_RTOL * max(ratio, 1.0):
+        raise DataError(
+            f"interval {interval:g} s is not an integer multiple of the sample spacing {h:g} s (ratio {ratio:.6g})"
+        )
+    discard = float(discard)
+    if not np.isfinite(discard) or discard < 0:
+        raise DataError(f"discard must be a non-negative number of seconds; got {discard!r}")
+
+    _check_growth(t_arr, ys, signal_name)
+
+    span = t_arr[-1] - t_arr[0]
+    if discard >= span:
+        raise DataError(
+            f"discard window of {discard:g} s leaves no data: the record spans {t_arr[0]:g} .. {t_arr[-1]:g} s"
+        )
+    i0 = int(np.ceil(discard / h - _TIME_RTOL))
+    n_int = (n - 1 - i0) // n_sub
+    if n_int < 1:
+        raise DataError(
+            f"after the discard window of {discard:g} s only {t_arr[-1] - t_arr[i0]:g} s of data remain, "
+            f"less than one learning interval of {interval:g} s"
+        )
+
+    n_sym = r * (r + 1) // 2
+    unknowns = n_sym + r * m
+    if check_rank and n_int < unknowns:
+        raise RankError(
+            f"rank condition fails: {n_int} learning interval(s) of {interval:g} s after the discard window, "
+            f"but {unknowns} unknowns (r(r+1)/2 + r m = {n_sym} + {r * m}) need at least {unknowns}; record at "
+            f"least {unknowns * interval + discard:g} s of data or shorten the interval"
+        )
+
+    starts = i0 + n_sub * np.arange(n_int)
+    ends = starts + n_sub
+    iu, ju = np.triu_indices(r)
+    delta_sym = ys[ends][:, iu] * ys[ends][:, ju] - ys[starts][:, iu] * ys[starts][:, ju]
+
+    weights, rule = _quadrature_weights(n_sub, h)
+    window = starts[:, None] + np.arange(n_sub + 1)  # (n_int, n_sub + 1) sample indices
+    y_win = ys[window]  # (n_int, n_sub + 1, r)
+    yw = np.swapaxes(y_win * weights[None, :, None], 1, 2)  # (n_int, r, n_sub + 1)
+    I_full = yw @ y_win  # (n_int, r, r): ∫ y y'
+    I_sym = I_full[:, iu, ju]
+    I_yu = (yw @ us[window]).reshape(n_int, r * m)  # ∫ y u', flattened row-major = y ⊗ u order
+
+    rank, condition = _numerical_rank(np.hstack([I_sym, I_yu]))
+    if check_rank and rank < unknowns:
+        duration = n_int * interval
+        used = slice(i0, ends[-1] + 1)
+        band = _bandwidth(us[used], h)
+        span_dims = band * duration / np.pi
+        if _is_linear_feedback(ys[used], us[used]):
+            hint = (
+                f"u is a fixed linear function of {signal_name} (no exploration signal): add a persistently "
+                f"exciting exploration e(t) to the input"
+            )
+        elif span_dims < unknowns:
+            hint = (
+                f"the exploration input spans roughly bandwidth x duration / pi = {band:.3g} rad/s x "
+                f"{duration:g} s / pi = {span_dims:.0f} dimensions: raise the bandwidth (more exploration "
+                f"frequencies, spread up to about {unknowns * np.pi / duration:.3g} rad/s)"
+                + (f" or the duration (to about {unknowns * np.pi / band:.3g} s)" if band > 0 else "")
+            )
+        else:
+            hint = (
+                f"bandwidth ({band:.3g} rad/s) and duration ({duration:g} s) look sufficient, so some input or "
+                f"{signal_name} direction is not excited independently; check every input carries exploration"
+            )
+        raise RankError(
+            f"rank condition fails: [I_sym, I_yu] has numerical rank {rank} of the {unknowns} needed "
+            f"({n_int} intervals, {duration:g} s of data); {hint} (THEORY section 3, 'Rank needs bandwidth')"
+        )
+
+    arrays = [np.ascontiguousarray(a) for a in (delta_sym, I_sym, I_yu)]
+    for a in arrays:
+        a.setflags(write=False)
+    return DataMatrices(
+        delta_sym=arrays[0],
+        I_sym=arrays[1],
+        I_yu=arrays[2],
+        interval=interval,
+        spacing=h,
+        n_sub=n_sub,
+        rule=rule,
+        t_start=float(t_arr[i0]),
+        t_end=float(t_arr[ends[-1]]),
+        rank=rank,
+        condition=condition,
+        n_signal=r,
+        n_inputs=m,
+        signal_name=signal_name,
+    )
