@@ -94,7 +94,7 @@ def fmt_matrix(M: Any, digits: int = 5) -> str:
     arr = np.asarray(M, dtype=float)
 
     def row(v: Any) -> str:
-        return "[" + ", ".join(f"{x:.{digits}g}" for x in v) + "]"
+        return "[" + ", ".join(f"{x:#.{digits}g}".rstrip(".") for x in v) + "]"
 
     if arr.ndim <= 1:
         return row(np.atleast_1d(arr))

@@ -51,7 +51,9 @@ _CHOW_KOKOTOVIC: dict[str, Any] = {
     "A22": [[-0.465, 0.262], [0.0, -1.0]],
     "B1": [[1.0], [1.0]],
     "B2": [[1.0], [1.0]],
-    "design": {"Q": [[10.0, 0.0], [0.0, 10.0]], "R": [[1.0]], "x0": [1.0, 2.0, 1.0, 0.0]},
+    # The paper does not publish its initial gain; K0 = [1, 0] stabilizes the slow model (As has a zero
+    # eigenvalue, so K0 = 0 would not) and, as K0 T, the full plant for every eps tried (0.1 ... 1e-6).
+    "design": {"Q": [[10.0, 0.0], [0.0, 10.0]], "R": [[1.0]], "x0": [1.0, 2.0, 1.0, 0.0], "K0": [[1.0, 0.0]]},
 }
 
 CATALOGUE: dict[str, dict[str, Any]] = {

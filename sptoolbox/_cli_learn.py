@@ -1,0 +1,289 @@
+"""CLI commands of the learning layer: ``learn``, ``simulate`` and ``demo``.
+
+Registered by :func:`sptoolbox.cli.build_parser`; like the rest of the CLI, nothing heavy is imported until a
+command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .cli import (
+    EXIT_OK,
+    SYSTEM_HELP,
+    _nonneg_int,
+    _positive_float,
+    _positive_int,
+    fmt_matrix,
+    print_json,
+    print_table,
+)
+
+# The paper's learned gain at eps = 0.01 (Section 7.1), shown by `demo` for comparison.
+PAPER_K = [[3.80, 1.38]]
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO,HI in rad/s (e.g. 0.2,2.0), got {text!r}") from None
+    if not (0 < lo < hi < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected 0 < LO < HI, got {text!r}")
+    return lo, hi
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (value >= 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _add_experiment_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--samples", type=_positive_int, default=2000, metavar="N",
+                   help="learning intervals to record (default 2000)")
+    p.add_argument("--interval", type=_positive_float, default=None, metavar="T",
+                   help="learning interval in seconds (default 0.01 when simulating; with --data, the file's "
+                   "interval or its sample spacing)")
+    p.add_argument("--substeps", type=_positive_int, default=10, metavar="K",
+                   help="samples per interval (default 10; even counts use Simpson's rule)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design (default 0)")
+    p.add_argument("--eps", type=_positive_float, help="override the plant's eps")
+    p.add_argument("--band", type=_band, metavar="LO,HI",
+                   help="exploration band in rad/s (default: below the fast bandwidth for the slow learner, "
+                   "up to twice the fastest mode for the full learner)")
+    p.add_argument("--noise", type=_nonneg_float, default=0.0, metavar="STD",
+                   help="standard deviation of additive measurement noise (default 0)")
+
+
+def register(sub: Any) -> None:
+    """Add ``learn``, ``simulate`` and ``demo`` to the subparsers of the ``sptoolbox`` parser."""
+    p = sub.add_parser(
+        "learn", help="learn a gain from data without the model and judge it against the references",
+        description="Simulate an exploration experiment on SYSTEM (or read recorded data with --data), run the "
+        "model-free off-policy Kleinman iteration, and compare the learned gain with the model-based reference.",
+    )
+    p.add_argument("system", metavar="SYSTEM", nargs="?", help=SYSTEM_HELP + " (optional with --data --design)")
+    p.add_argument("--learner", choices=("slow", "full"), default="slow",
+                   help="slow: the slow state only (Algorithm 1, default); full: the full state")
+    _add_experiment_args(p)
+    p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
+                   help="seconds of initial data the learner drops (default: 10 slowest fast time constants "
+                   "when simulating, 0 with --data)")
+    p.add_argument("--tol", type=_positive_float, default=1e-8, help="stopping rule ||P_k - P_(k-1)|| < TOL "
+                   "(default 1e-8)")
+    p.add_argument("--max-iter", type=_positive_int, default=50, metavar="N",
+                   help="maximum Kleinman iterations (default 50); not converging is a failure (exit 1)")
+    p.add_argument("--data", metavar="FILE", help="learn from recorded data (.csv or .npz) instead of simulating")
+    p.add_argument("--design", metavar="FILE", help="model file whose [design] table gives the weights "
+                   "(default: SYSTEM's)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.set_defaults(func=_cmd_learn)
+
+    p = sub.add_parser("simulate", help="write the exploration data a learner would use (CSV or NPZ)",
+                       description="Simulate the exploration experiment of `sptoolbox learn` and write the "
+                       "trajectory (t, y, x, u) to FILE.")
+    p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
+    p.add_argument("--out", required=True, metavar="FILE", help="output file, .csv or .npz")
+    p.add_argument("--learner", choices=("slow", "full"), default="slow",
+                   help="whose experiment to simulate (behaviour gain and exploration band); default slow")
+    _add_experiment_args(p)
+    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    p.add_argument("--json", action="store_true", help="print a JSON summary of what was written")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("demo", help="the main job on the paper plant: learn the slow gain, compare",
+                       description="On the Section 7.1 plant: simulate, learn the slow gain without the model, "
+                       "compare with Kbar, the paper's learned K, the full LQR and the full-state learner.")
+    p.add_argument("--eps", type=_positive_float, help="override the plant's eps (default 0.01)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design")
+    p.add_argument("--figure", default="sptoolbox-demo-convergence.png", metavar="PATH",
+                   help="where to save the convergence figure of P_k and K_k (needs matplotlib; "
+                   "default %(default)s)")
+    p.add_argument("--no-figure", action="store_true", help="do not save the figure")
+    p.add_argument("--force", action="store_true", help="overwrite the figure if it exists")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.set_defaults(func=_cmd_demo)
+
+
+def _settings(args: argparse.Namespace) -> Any:
+    from .workflow import LearningSettings
+
+    return LearningSettings(n_intervals=args.samples, interval=args.interval or 0.01, substeps=args.substeps,
+                            seed=args.seed, band=args.band, discard=getattr(args, "discard", None),
+                            noise_std=args.noise, tol=getattr(args, "tol", 1e-8),
+                            max_iter=getattr(args, "max_iter", 50))
+
+
+def _cmd_learn(args: argparse.Namespace) -> int:
+    from .errors import ModelError
+    from .models import load_model
+    from .workflow import learn_from_data, run_learning
+
+    if args.system is None and not (args.data and args.design):
+        raise ModelError("learn needs SYSTEM, or --data FILE together with --design FILE")
+    plant = None if args.system is None else load_model(args.system, eps=args.eps)
+    if args.data:
+        from .trajectory import Trajectory
+
+        design_plant = load_model(args.design) if args.design else plant
+        traj = Trajectory.load(args.data)
+        run = learn_from_data(traj, design_plant.design, args.learner, plant=plant, interval=args.interval,
+                              discard=args.discard or 0.0, settings=_settings(args))
+    else:
+        if args.design:
+            import dataclasses
+
+            plant = dataclasses.replace(plant, design=load_model(args.design).design)
+        run = run_learning(plant, args.learner, _settings(args))
+    data = run.to_dict()
+    if args.json:
+        print_json(data)
+        return EXIT_OK
+    rows = [
+        ("learner", f"{args.learner} ({'Algorithm 1, slow state' if args.learner == 'slow' else 'full state'})"),
+        ("system", f"{data['system']} (eps = {data['eps']:g})" if plant else f"recorded data {args.data}"),
+        ("data", f"{data['samples']} intervals of {data['interval']:g} s = {data['exploration_time']:g} s "
+                 f"(discarded first {data['discard']:.3g} s)"),
+        ("unknowns / rank", f"{data['unknowns']} / {data['rank']} (condition {data['condition']:.3g})"),
+        ("iterations", f"{data['iterations']} ({'converged' if data['converged'] else 'NOT converged'})"),
+        ("learned K", fmt_matrix(data["K"])),
+    ]
+    if run.reference_K is not None:
+        rows += [
+            (f"reference K ({data['reference']['what']})", fmt_matrix(data["reference"]["K"])),
+            ("||K - K_ref|| / ||K_ref||", f"{data['gap']['K_rel']:.3g}"),
+            ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"),
+            ("stabilizes the full plant", f"{data['certificate']['stable']} (max Re pole "
+                                          f"{data['certificate']['max_real_pole']:.4g})"),
+        ]
+    t = data["timings"]
+    rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"))
+    print_table(rows, title="sptoolbox learn")
+    return EXIT_OK
+
+
+def _fmt(x: Any) -> str:
+    return x if isinstance(x, str) else f"{x:.6g}"
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import warnings
+
+    from .models import load_model
+    from .sim import ExcitationWarning, design_exploration, simulate
+    from .workflow import _check_initial_gain, exploration_band, learner_weights
+
+    plant = load_model(args.system, eps=args.eps)
+    s = plant.system
+    settings = _settings(args)
+    weights = learner_weights(plant.design, args.learner, s.n_slow)
+    K0 = _check_initial_gain(plant, args.learner, weights["K0"])
+    dim = s.n_slow if args.learner == "slow" else s.n_states
+    band = settings.band or exploration_band(plant, args.learner)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExcitationWarning)
+        e = design_exploration(s.n_inputs, band=band, n_unknowns=dim * (dim + 1) // 2 + dim * s.n_inputs,
+                               seed=settings.seed)
+    traj = simulate(s, e, n_intervals=settings.n_intervals, interval=settings.interval, substeps=settings.substeps,
+                    K0=K0, x0=plant.design.x0, measure="slow" if args.learner == "slow" else "full",
+                    noise_std=settings.noise_std, seed=settings.seed)
+    path = traj.save(args.out, overwrite=args.force)
+    summary = {"out": str(path), "samples": int(traj.n_samples), "intervals": settings.n_intervals,
+               "interval": settings.interval, "duration": float(traj.duration),
+               "columns": {"y": 0 if traj.y is None else traj.y.shape[1],
+                           "x": 0 if traj.x is None else traj.x.shape[1], "u": traj.u.shape[1]},
+               "band": [float(b) for b in e.band], "system": plant.name, "eps": s.eps}
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"wrote {summary['samples']} samples ({summary['duration']:g} s; y: {summary['columns']['y']}, "
+              f"x: {summary['columns']['x']}, u: {summary['columns']['u']} columns) to {path}")
+    return EXIT_OK
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .models import load_model
+    from .reference import slow_gain_cost
+    from .workflow import LearningSettings, run_learning
+
+    plant = load_model("chow-kokotovic", eps=args.eps)
+    s, d = plant.system, plant.design
+    slow_run = run_learning(plant, "slow", LearningSettings(seed=args.seed))
+    full_run = run_learning(plant, "full", LearningSettings(seed=args.seed))
+    Kbar = slow_run.reference_K
+    J_paper = slow_gain_cost(s, PAPER_K, d.Q, d.R, x0=d.x0)
+
+    def rel(K: Any, ref: Any) -> float:
+        return float(np.linalg.norm(np.asarray(K) - ref) / np.linalg.norm(ref))
+
+    table = [
+        {"design": "Kbar (ideal slow LQR, model-based)", "K": Kbar.tolist(), "samples": None, "unknowns": None,
+         "learn_s": None, "K_rel_gap": 0.0, "J_on_full": slow_run.J_reference},
+        {"design": "paper's learned K (Section 7.1)", "K": PAPER_K, "samples": None, "unknowns": None,
+         "learn_s": None, "K_rel_gap": rel(PAPER_K, Kbar), "J_on_full": J_paper},
+        {"design": "slow-state ADP (Algorithm 1)", "K": slow_run.learner.K_.tolist(),
+         "samples": slow_run.learner.n_samples_, "unknowns": slow_run.learner.unknowns_,
+         "learn_s": slow_run.timings["learn_s"], "K_rel_gap": slow_run.K_rel_gap, "J_on_full": slow_run.J_on_full},
+        {"design": "full LQR (model-based)", "K": full_run.reference_K.tolist(), "samples": None,
+         "unknowns": None, "learn_s": None, "K_rel_gap": 0.0, "J_on_full": full_run.J_reference},
+        {"design": "full-state ADP", "K": full_run.learner.K_.tolist(), "samples": full_run.learner.n_samples_,
+         "unknowns": full_run.learner.unknowns_, "learn_s": full_run.timings["learn_s"],
+         "K_rel_gap": full_run.K_rel_gap, "J_on_full": full_run.J_on_full},
+    ]
+    figure = None
+    figure_note = None
+    if not args.no_figure:
+        figure, figure_note = _save_convergence_figure(slow_run, args.figure, args.force)
+    if args.json:
+        print_json({"system": plant.name, "eps": s.eps, "rows": table, "figure": figure, "figure_note": figure_note,
+                    "slow": slow_run.to_dict(), "full": full_run.to_dict()})
+        return EXIT_OK
+    print(f"sptoolbox demo: paper Section 7.1 plant (Chow & Kokotovic 1976), eps = {s.eps:g}, Q = 10 I, R = 1, "
+          f"x0 = {fmt_matrix(d.x0, 3)}")
+    print("the learners see only trajectory data and the weights; the model is used to generate data and to judge")
+    print()
+    head = f"  {'design':<36} {'K':<40} {'intervals':>9} {'unknowns':>8} {'learn s':>8} {'|K-Kref|/|Kref|':>15} " \
+           f"{'J on full':>10}"
+    print(head)
+    print("  " + "-" * (len(head) - 2))
+    for row in table:
+        K = fmt_matrix(row["K"], 4)
+        K = K if len(K) <= 40 else K[:37] + "..."
+        print(f"  {row['design']:<36} {K:<40} {_blank(row['samples']):>9} {_blank(row['unknowns']):>8} "
+              f"{_blank(row['learn_s'], '.4f'):>8} {row['K_rel_gap']:>15.3g} {row['J_on_full']:>10.5g}")
+    print()
+    print("  gaps: slow learner vs Kbar; full learner vs full LQR. J: cost on the full eps-plant from x0 "
+          "(slow designs: weight on y only).")
+    if figure:
+        print(f"  convergence figure of P_k and K_k: {figure}")
+    elif figure_note:
+        print(f"  note: {figure_note}")
+    return EXIT_OK
+
+
+def _blank(value: Any, fmt: str = "") -> str:
+    return "" if value is None else format(value, fmt)
+
+
+def _save_convergence_figure(run: Any, path: str, force: bool) -> tuple[str | None, str | None]:
+    """Save the P_k / K_k convergence figure; return (path, None) or (None, why not)."""
+    import os
+
+    if os.path.exists(path) and not force:
+        return None, f"figure not written: {path} exists (use --force to overwrite)"
+    from .report import plot_convergence
+
+    try:
+        plot_convergence(run.learner.history_, path, title=f"Slow-state ADP on {run.plant.name}, eps = "
+                         f"{run.plant.system.eps:g}", reference_K=run.reference_K)
+    except ImportError:
+        return None, "figure not written: matplotlib is not installed (pip install 'sptoolbox[plot]')"
+    return path, None

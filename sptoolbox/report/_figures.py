@@ -1,0 +1,88 @@
+"""Figures of learning runs."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["plot_convergence"]
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("figures need matplotlib: pip install 'sptoolbox[plot]'") from exc
+    matplotlib.use("Agg", force=False)  # files only, no screen needed
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_convergence(
+    history: Sequence[Any],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "Kleinman iteration",
+    reference_K: np.ndarray | None = None,
+) -> str:
+    """Plot the entries of ``P_k`` and ``K_k`` against the iteration (paper Fig. 2) and save to ``path``.
+
+    Parameters
+    ----------
+    history : sequence of records with ``P`` (r, r) and ``K`` (m, r)
+        A learner's ``history_``.
+    path : str or path
+        Output file; the format follows the extension (``.png``, ``.pdf``, ``.svg``). Written atomically.
+    title : str
+    reference_K : ndarray of shape (m, r), optional
+        Drawn as dashed lines (e.g. Kbar).
+
+    Returns
+    -------
+    str
+        The path written.
+    """
+    plt = _pyplot()
+    P = np.array([np.asarray(h.P) for h in history])  # (k, r, r)
+    K = np.array([np.asarray(h.K) for h in history])  # (k, m, r)
+    it = np.arange(len(history))
+    fig, (ax_p, ax_k) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True, constrained_layout=True)
+    r = P.shape[1]
+    for a in range(r):
+        for b in range(a, r):
+            ax_p.plot(it, P[:, a, b], marker="o", ms=3, label=f"$P_{{{a + 1}{b + 1}}}$")
+    ax_p.set_ylabel("entries of $P_k$")
+    ax_p.set_title(title)
+    m = K.shape[1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i in range(m):
+        for j in range(r):
+            c = colors[(i * r + j) % len(colors)]
+            lab = f"$K_{{{j + 1}}}$" if m == 1 else f"$K_{{{i + 1}{j + 1}}}$"
+            ax_k.plot(it + 1, K[:, i, j], marker="o", ms=3, color=c, label=lab)
+            if reference_K is not None:
+                ax_k.axhline(np.asarray(reference_K)[i, j], color=c, ls="--", lw=1)
+    ax_k.set_xlabel("iteration $k$")
+    ax_k.set_ylabel("entries of $K_k$" + (" (dashed: reference)" if reference_K is not None else ""))
+    for ax in (ax_p, ax_k):
+        ax.grid(True, alpha=0.3)
+        if r * (r + 1) // 2 <= 10:
+            ax.legend(loc="best", fontsize="small", ncol=2)
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    suffix = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

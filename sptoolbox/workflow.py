@@ -1,0 +1,370 @@
+"""Simulate, learn, judge: the end-to-end job behind ``sptoolbox learn`` and ``sptoolbox demo``.
+
+This module sits on top of the layers: it uses the model to *generate* data and to *judge* the result, but the
+learner in the middle only ever receives the :class:`~sptoolbox.trajectory.Trajectory` and the design weights.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .errors import AssumptionError, DataError, ModelError
+from .learn import FullStateADP, OffPolicyADP, SlowStateADP
+from .models import Design, Plant
+from .models._checks import hurwitz_margin
+from .trajectory import Trajectory
+
+__all__ = ["LearningSettings", "LearningRun", "learner_weights", "run_learning", "learn_from_data",
+           "judge", "exploration_band"]
+
+LearnerKind = Literal["slow", "full"]
+
+
+@dataclass(frozen=True)
+class LearningSettings:
+    """How the exploration experiment and the learner are set up.
+
+    Attributes
+    ----------
+    n_intervals : int
+        Learning intervals the learner uses (``--samples``); the discard window is recorded on top.
+    interval : float
+        Learning interval ``T`` in seconds (the paper uses 0.01 s).
+    substeps : int
+        Samples per interval (the integrals use composite Simpson over them).
+    seed : int
+        Seed of the exploration design (frequencies and phases).
+    band : (float, float) or None
+        Exploration band in rad/s; ``None`` picks :func:`exploration_band`.
+    discard : float or None
+        Seconds of initial data the learner drops; ``None`` means ten slowest fast time constants
+        (``10 eps / min |eig(A22)|``), the boundary layer of paper Remark 2.
+    noise_std : float
+        Standard deviation of additive measurement noise on the recorded signal.
+    tol, max_iter : float, int
+        Stopping rule of the Kleinman iteration.
+    """
+
+    n_intervals: int = 2000
+    interval: float = 0.01
+    substeps: int = 10
+    seed: int = 0
+    band: tuple[float, float] | None = None
+    discard: float | None = None
+    noise_std: float = 0.0
+    tol: float = 1e-8
+    max_iter: int = 50
+
+
+def exploration_band(plant: Plant, learner: LearnerKind) -> tuple[float, float]:
+    """Default exploration band for a learner on ``plant`` (rad/s).
+
+    The slow learner gets :func:`sptoolbox.sim.default_band`: well below the fast bandwidth, so the data obey
+    the slow model (THEORY §3). The full-state learner must identify the fast modes too, so its band reaches
+    twice the fastest mode of the full plant (THEORY §3, "Rank needs bandwidth").
+    """
+    from .sim import default_band
+
+    lo, hi = default_band(plant.system)
+    if learner == "slow":
+        return lo, hi
+    fastest = float(np.max(np.abs(np.linalg.eigvals(plant.system.full().A))))
+    return lo, max(2.0 * fastest, 2.0 * hi)
+
+
+def learner_weights(design: Design, learner: LearnerKind, n_slow: int) -> dict[str, Any]:
+    """``Q``, ``R``, ``K0`` a learner gets from a design table (full: ``Q_full``, ``R_full``, ``K0_full``).
+
+    The full-state ``K0`` defaults to the slow ``K0`` extended by zeros on ``z`` (``K0 T``), which stabilizes
+    the full plant for small eps when ``K0`` stabilizes the slow model.
+    """
+    if learner == "slow":
+        return {"Q": design.Q, "R": design.R, "K0": design.K0}
+    K0 = design.K0_full
+    if K0 is None and design.K0 is not None:
+        n = design.Q_full.shape[0]
+        K0 = np.hstack([design.K0, np.zeros((design.K0.shape[0], n - n_slow))])
+    return {"Q": design.Q_full, "R": design.R_full, "K0": K0}
+
+
+def _check_initial_gain(plant: Plant, learner: LearnerKind, K0: np.ndarray | None) -> np.ndarray:
+    """Kleinman needs a stabilizing K0: refuse up front when there is none (the model is at hand here)."""
+    s = plant.system
+    if learner == "slow":
+        A, B, what, key = s.slow().A, s.slow().B, "slow model (As, Bs)", "K0"
+    else:
+        A, B, what, key = s.full().A, s.full().B, "full plant (A, B)", "K0_full"
+    m, dim = B.shape[1], A.shape[0]
+    if K0 is None:
+        margin = hurwitz_margin(A)
+        if margin >= 0:
+            raise AssumptionError(
+                f"the {what} is not Hurwitz (max Re eig {margin:.4g}) and the design table has no {key}: "
+                f"give a stabilizing initial gain {key} of shape ({m}, {dim})"
+            )
+        return np.zeros((m, dim))
+    margin = hurwitz_margin(A - B @ K0)
+    if margin >= 0:
+        raise AssumptionError(
+            f"{key} does not stabilize the {what} (max Re eig of the closed loop {margin:.4g}); "
+            "Kleinman's iteration needs a stabilizing initial gain"
+        )
+    return np.asarray(K0, dtype=float)
+
+
+def _make_learner(learner: LearnerKind, weights: dict[str, Any], settings: LearningSettings,
+                  discard: float, interval: float | None) -> OffPolicyADP:
+    cls = SlowStateADP if learner == "slow" else FullStateADP
+    return cls(Q=weights["Q"], R=weights["R"], K0=weights["K0"], tol=settings.tol, max_iter=settings.max_iter,
+               discard=discard, interval=interval)
+
+
+@dataclass(frozen=True, eq=False)
+class LearningRun:
+    """A learned gain together with the data it used and how it compares with the ground truth.
+
+    Attributes
+    ----------
+    learner : OffPolicyADP
+        The fitted learner (``K_``, ``P_``, ``history_``...).
+    learner_kind : {"slow", "full"}
+    trajectory : Trajectory
+        The data the learner saw.
+    plant : Plant or None
+        The model used to generate and judge (``None`` when learning from recorded data alone).
+    reference_K : ndarray or None
+        Kbar (slow learner) or the full LQR gain (full learner).
+    K_rel_gap : float or None
+        ``||K - K_ref|| / ||K_ref||`` (Frobenius).
+    J_on_full : float or None
+        Cost of the learned gain on the full plant (slow: weights ``T'QT``; full: ``Q_full``); ``inf`` if it
+        does not stabilize.
+    J_reference : float or None
+        The same cost of the reference gain.
+    stable : bool or None
+        Whether the learned gain stabilizes the full plant (closed-loop eigenvalues).
+    max_real_pole : float or None
+        Largest real part of the full closed-loop eigenvalues.
+    timings : dict
+        ``simulate_s`` and ``learn_s`` in seconds.
+    settings : LearningSettings or None
+    exploration : object or None
+        The exploration signal used in simulation.
+    discard : float
+        Seconds of initial data the learner dropped.
+    """
+
+    learner: OffPolicyADP
+    learner_kind: LearnerKind
+    trajectory: Trajectory
+    plant: Plant | None
+    reference_K: np.ndarray | None
+    K_rel_gap: float | None
+    J_on_full: float | None
+    J_reference: float | None
+    stable: bool | None
+    max_real_pole: float | None
+    timings: dict[str, float] = field(default_factory=dict)
+    settings: LearningSettings | None = None
+    exploration: Any = None
+    discard: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary; keys documented in docs/cli.md (``sptoolbox learn --json``)."""
+        L = self.learner
+        out: dict[str, Any] = {
+            "learner": self.learner_kind,
+            "system": None if self.plant is None else self.plant.name,
+            "eps": None if self.plant is None else self.plant.system.eps,
+            "K": L.K_.tolist(),
+            "P": L.P_.tolist(),
+            "iterations": int(L.n_iter_),
+            "converged": bool(L.converged_),
+            "samples": int(L.n_samples_),
+            "unknowns": int(L.unknowns_),
+            "rank": int(L.rank_),
+            "condition": float(L.condition_),
+            "exploration_time": float(L.exploration_time_),
+            "interval": float(L.interval_),
+            "discard": float(self.discard),
+            "history": [
+                {"k": int(h.k), "dP": _num(h.dP), "dK": _num(h.dK), "relative_residual": _num(h.relative_residual),
+                 "K": h.K.tolist()}
+                for h in L.history_
+            ],
+            "reference": {"K": None if self.reference_K is None else self.reference_K.tolist(),
+                          "J_on_full": _num(self.J_reference),
+                          "what": "Kbar (slow LQR on As, Bs)" if self.learner_kind == "slow" else "full LQR"},
+            "gap": {"K_rel": _num(self.K_rel_gap)},
+            "J_on_full": _num(self.J_on_full),
+            "certificate": {"stable": self.stable, "max_real_pole": _num(self.max_real_pole),
+                            "method": None if self.stable is None else "eigenvalues of the full closed loop"},
+            "timings": {k: float(v) for k, v in self.timings.items()},
+        }
+        if self.exploration is not None:
+            out["exploration"] = {"band": [float(b) for b in self.exploration.band],
+                                  "n_per_input": int(self.exploration.n_per_input),
+                                  "seed": None if self.settings is None else self.settings.seed}
+        return out
+
+
+def _num(x: float | None) -> float | str | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if np.isfinite(x) else str(x)
+
+
+def judge(plant: Plant, learner_kind: LearnerKind, K: np.ndarray) -> dict[str, Any]:
+    """Compare a learned gain with the ground truth of ``plant`` (model-based).
+
+    Returns
+    -------
+    dict
+        ``reference_K``, ``K_rel_gap``, ``J_on_full``, ``J_reference``, ``stable``, ``max_real_pole``.
+    """
+    from .reference import cost_of_gain, full_lqr, slow_gain_cost, slow_lqr, slow_to_full_gain
+
+    s, d = plant.system, plant.design
+    K = np.asarray(K, dtype=float)
+    if learner_kind == "slow":
+        ref = slow_lqr(s, d.Q, d.R).K
+        J = slow_gain_cost(s, K, d.Q, d.R, x0=d.x0)
+        J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=d.x0)
+        K_full = slow_to_full_gain(s, K)
+    else:
+        ref = full_lqr(s, d.Q_full, d.R_full).K
+        J = cost_of_gain(s, K, d.Q_full, d.R_full, x0=d.x0)
+        J_ref = cost_of_gain(s, ref, d.Q_full, d.R_full, x0=d.x0)
+        K_full = K
+    full = s.full()
+    max_re = float(np.max(np.linalg.eigvals(full.A - full.B @ K_full).real))
+    return {
+        "reference_K": ref,
+        "K_rel_gap": float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
+        "J_on_full": J,
+        "J_reference": J_ref,
+        "stable": bool(max_re < 0),
+        "max_real_pole": max_re,
+    }
+
+
+def run_learning(
+    plant: Plant, learner: LearnerKind = "slow", settings: LearningSettings | None = None
+) -> LearningRun:
+    """Simulate an exploration experiment on ``plant``, learn from its data, and judge the gain.
+
+    The behaviour policy is ``u = -K0 y + e(t)`` (slow) or ``u = -K0_full x + e(t)`` (full) with ``K0`` from
+    the design table (zeros when the plant is stable and none is given), from ``x0`` of the design table.
+
+    Parameters
+    ----------
+    plant : Plant
+    learner : {"slow", "full"}
+    settings : LearningSettings, optional
+
+    Returns
+    -------
+    LearningRun
+
+    Raises
+    ------
+    AssumptionError
+        No stabilizing initial gain.
+    """
+    from .sim import design_exploration, simulate
+
+    if learner not in ("slow", "full"):
+        raise ModelError(f"learner must be 'slow' or 'full'; found {learner!r}")
+    settings = settings or LearningSettings()
+    s = plant.system
+    weights = learner_weights(plant.design, learner, s.n_slow)
+    weights["K0"] = _check_initial_gain(plant, learner, weights["K0"])
+    dim = s.n_slow if learner == "slow" else s.n_states
+    unknowns = dim * (dim + 1) // 2 + dim * s.n_inputs
+    band = settings.band or exploration_band(plant, learner)
+    duration = settings.n_intervals * settings.interval
+    from .sim import ExcitationWarning
+
+    with warnings.catch_warnings():
+        # The bandwidth rule of thumb is conservative for small problems; the learner's rank check reports
+        # precisely what is short when something is.
+        warnings.simplefilter("ignore", ExcitationWarning)
+        exploration = design_exploration(s.n_inputs, band=band, n_unknowns=unknowns, duration=duration,
+                                         seed=settings.seed)
+    discard = settings.discard
+    if discard is None:
+        discard = 10.0 / s.fast_bandwidth
+    # Record the discard window on top, so the learner keeps exactly n_intervals intervals.
+    n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
+    t0 = time.perf_counter()
+    traj = simulate(s, exploration, n_intervals=n_record, interval=settings.interval,
+                    substeps=settings.substeps, K0=weights["K0"], x0=plant.design.x0,
+                    measure="slow" if learner == "slow" else "full", noise_std=settings.noise_std,
+                    seed=settings.seed)
+    t1 = time.perf_counter()
+    if learner == "full" and settings.noise_std > 0:
+        # The simulator puts sensor noise on the measured y (= x here); FullStateADP reads x, so hand it that.
+        traj = Trajectory(t=traj.t, u=traj.u, x=traj.y, interval=traj.interval)
+    est = _make_learner(learner, weights, settings, discard, settings.interval).fit(traj)
+    t2 = time.perf_counter()
+    verdict = judge(plant, learner, est.K_)
+    return LearningRun(learner=est, learner_kind=learner, trajectory=traj, plant=plant,
+                       timings={"simulate_s": t1 - t0, "learn_s": t2 - t1}, settings=settings,
+                       exploration=exploration, discard=discard, **verdict)
+
+
+def learn_from_data(
+    trajectory: Trajectory,
+    design: Design,
+    learner: LearnerKind = "slow",
+    *,
+    plant: Plant | None = None,
+    interval: float | None = None,
+    discard: float = 0.0,
+    settings: LearningSettings | None = None,
+) -> LearningRun:
+    """Learn from recorded data with the weights of ``design``; judge against ``plant`` when one is given.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Recorded data: ``y`` for the slow learner, ``x`` for the full one.
+    design : Design
+        Weights (``Q``, ``R``, ``K0``; full: ``Q_full``, ``R_full``, ``K0_full``).
+    learner : {"slow", "full"}
+    plant : Plant, optional
+        A model to judge the result against; without one, no reference is computed.
+    interval : float, optional
+        Learning interval (default: the trajectory's, else its sample spacing).
+    discard : float
+        Seconds of initial data dropped.
+
+    Returns
+    -------
+    LearningRun
+    """
+    settings = settings or LearningSettings()
+    if learner == "slow" and trajectory.y is None:
+        raise DataError("the slow learner needs the measured signal y (columns y1..yr); the data have none")
+    if learner == "full" and trajectory.x is None:
+        raise DataError("the full-state learner needs the state x (columns x1..xn); the data have none")
+    n_slow = design.Q.shape[0]
+    weights = learner_weights(design, learner, n_slow)
+    if weights["K0"] is None and plant is not None:
+        weights["K0"] = _check_initial_gain(plant, learner, None)
+    t0 = time.perf_counter()
+    est = _make_learner(learner, weights, settings, discard, interval).fit(trajectory)
+    t1 = time.perf_counter()
+    verdict: dict[str, Any] = dict(reference_K=None, K_rel_gap=None, J_on_full=None, J_reference=None,
+                                   stable=None, max_real_pole=None)
+    if plant is not None:
+        verdict = judge(plant, learner, est.K_)
+    return LearningRun(learner=est, learner_kind=learner, trajectory=trajectory, plant=plant,
+                       timings={"simulate_s": 0.0, "learn_s": t1 - t0}, settings=settings, discard=discard,
+                       **verdict)

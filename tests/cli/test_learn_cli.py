@@ -1,0 +1,123 @@
+"""`sptoolbox learn`, `simulate`, `demo`: JSON keys, recorded data, exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sptoolbox.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+LEARN_KEYS = {"K", "P", "iterations", "converged", "samples", "unknowns", "rank", "condition",
+              "exploration_time", "reference", "gap", "J_on_full", "certificate", "timings"}
+
+
+def test_learn_slow_json(capsys):
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--learner", "slow", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert LEARN_KEYS <= set(d)
+    assert d["unknowns"] == 5 and d["rank"] == 5
+    assert d["gap"]["K_rel"] <= 0.01  # issue 3 target at eps = 0.01
+    assert d["certificate"]["stable"] is True
+    assert set(d["timings"]) >= {"simulate_s", "learn_s"}
+    assert len(d["reference"]["K"][0]) == 2
+
+
+def test_learn_full_json(capsys):
+    code, out, _ = run(capsys, "learn", "chow-kokotovic", "--learner", "full", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["unknowns"] == 14 and d["gap"]["K_rel"] <= 1e-4
+
+
+def test_learn_table(capsys):
+    code, out, _ = run(capsys, "learn", "chow-kokotovic", "--samples", "400")
+    assert code == 0 and "learned K" in out and "||K - K_ref|| / ||K_ref||" in out
+
+
+def test_simulate_then_learn_from_csv(capsys, tmp_path):
+    path = tmp_path / "data.csv"
+    code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "600", "--json")
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["columns"] == {"y": 2, "x": 4, "u": 1}
+    assert path.read_text().splitlines()[0] == "t,y1,y2,x1,x2,x3,x4,u1"
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--data", str(path), "--interval", "0.01",
+                         "--discard", "0.2", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["gap"]["K_rel"] <= 0.01 and d["timings"]["simulate_s"] == 0.0
+
+
+def test_learn_from_data_and_design_without_model(capsys, tmp_path):
+    from sptoolbox.models import load_model, save_model
+
+    data, design = tmp_path / "d.npz", tmp_path / "w.toml"
+    assert run(capsys, "simulate", "chow-kokotovic", "--out", str(data), "--samples", "400")[0] == 0
+    save_model(load_model("chow-kokotovic"), design)
+    code, out, err = run(capsys, "learn", "--data", str(data), "--design", str(design), "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["reference"]["K"] is None and d["certificate"]["stable"] is None
+
+
+def test_simulate_refuses_overwrite(capsys, tmp_path):
+    path = tmp_path / "data.csv"
+    path.write_text("precious")
+    code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "100")
+    assert code == 2 and err.startswith("error: ") and "--force" in err
+    assert path.read_text() == "precious"
+    assert run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "100", "--force")[0] == 0
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["learn", "--data", "x.csv"], "learn needs SYSTEM, or --data FILE together with --design FILE"),
+        (["learn", "chow-kokotovic", "--samples", "2"], "rank condition fails"),
+        (["learn", "chow-kokotovic", "--data", "missing.csv"], "missing.csv"),
+        (["simulate", "chow-kokotovic", "--out", "data.txt"], ".txt"),
+    ],
+)
+def test_bad_input_exit_2(capsys, tmp_path, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv)
+    assert code == 2, err
+    assert err.startswith("error: ") and err.count("\n") == 1 and needle in err
+
+
+def test_non_converging_iteration_exits_1(capsys, tmp_path):
+    # A 1-iteration cap cannot meet the stopping rule: ConvergenceError, a failed computation (exit 1).
+    from sptoolbox import cli
+
+    code = cli.main(["learn", "chow-kokotovic", "--samples", "300", "--json", "--max-iter", "1"])
+    out, err = capsys.readouterr()
+    assert code == 1 and err.startswith("error: no convergence in 1 iteration")
+
+
+def test_demo_json(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "demo", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    names = [r["design"] for r in d["rows"]]
+    assert names[1] == "paper's learned K (Section 7.1)"
+    assert d["rows"][1]["K_rel_gap"] == pytest.approx(0.237, abs=1e-3)  # paper's K is 23.7 % off Kbar
+    assert d["rows"][2]["K_rel_gap"] <= 0.01
+    assert d["figure"] is None or (tmp_path / d["figure"]).exists()
+
+
+def test_demo_does_not_overwrite_figure(capsys, tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig.png").write_text("keep")
+    code, out, _ = run(capsys, "demo", "--figure", "fig.png")
+    assert code == 0 and "exists (use --force" in out
+    assert (tmp_path / "fig.png").read_text() == "keep"
