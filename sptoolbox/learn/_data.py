@@ -50,6 +50,8 @@ class DataMatrices:
         Time span covered by the intervals (after the discard window).
     rank : int
         Numerical rank of the column-normalized ``[I_sym, I_yu]``.
+    gram : ndarray of shape (n_features, n_features)
+        ``Z'Z`` for ``Z = [delta_sym, I_sym, I_yu]``, formed once: everything the iteration needs from the data.
     condition : float
         Its 2-norm condition number (``inf`` when rank-deficient).
     n_signal, n_inputs : int
@@ -72,6 +74,11 @@ class DataMatrices:
     n_signal: int
     n_inputs: int
     signal_name: str = "y"
+    gram: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.gram is None:
+            object.__setattr__(self, "gram", _gram(self.Z))
 
     @property
     def n_intervals(self) -> int:
@@ -203,12 +210,36 @@ def _is_linear_feedback(y: np.ndarray, u: np.ndarray) -> bool:
     return bool(np.linalg.norm(u - y @ G) <= 1e-8 * max(np.linalg.norm(u), np.finfo(float).tiny))
 
 
-def _numerical_rank(M: np.ndarray) -> tuple[int, float]:
+def _gram(Z: np.ndarray) -> np.ndarray:
+    """``Z'Z`` by a symmetric rank-k update (half the flops of a general product)."""
+    import scipy.linalg.blas
+
+    if Z.size == 0:
+        return np.zeros((Z.shape[1], Z.shape[1]))
+    U = scipy.linalg.blas.dsyrk(1.0, np.asfortranarray(Z), trans=1, lower=0)
+    G = np.triu(U) + np.triu(U, 1).T
+    G.setflags(write=False)
+    return G
+
+
+# Below this condition number the eigenvalues of the Gram matrix give the singular values to better than 1e-4
+# relative (their absolute error is about machine eps times the largest); above it the SVD of the data decides.
+_GRAM_COND_MAX = 1e6
+
+
+def _numerical_rank(M: np.ndarray, gram: np.ndarray | None = None) -> tuple[int, float]:
     """Rank and condition number of M after scaling every column to unit norm.
 
     Column scaling makes the rank decision independent of the units of y and u (numpy's default relative
-    threshold ``s_max * max(M.shape) * eps`` is then applied).
+    threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data are decided from the
+    eigenvalues of the (normalized) Gram matrix ``M'M`` when it is given, which is cheaper than an SVD of ``M``.
     """
+    if gram is not None and M.shape[0] >= M.shape[1]:
+        d = np.sqrt(np.diag(gram))
+        if np.all(d > 0):
+            lam = np.linalg.eigvalsh(gram / np.outer(d, d))
+            if lam[0] > 0 and lam[-1] / lam[0] < _GRAM_COND_MAX**2:
+                return M.shape[1], float(np.sqrt(lam[-1] / lam[0]))
     norms = np.linalg.norm(M, axis=0)
     Mn = M / np.where(norms > 0, norms, 1.0)
     s = np.linalg.svd(Mn, compute_uv=False)
@@ -337,7 +368,8 @@ def build_data_matrices(
     I_sym = I_full[:, iu, ju]
     I_yu = (yw @ us[window]).reshape(n_int, r * m)  # ∫ y u', flattened row-major = y ⊗ u order
 
-    rank, condition = _numerical_rank(np.hstack([I_sym, I_yu]))
+    gram = _gram(np.hstack([delta_sym, I_sym, I_yu]))
+    rank, condition = _numerical_rank(np.hstack([I_sym, I_yu]), gram[n_sym:, n_sym:])
     if check_rank and rank < unknowns:
         duration = n_int * interval
         used = slice(i0, ends[-1] + 1)
@@ -382,5 +414,6 @@ def build_data_matrices(
         condition=condition,
         n_signal=r,
         n_inputs=m,
+        gram=gram,
         signal_name=signal_name,
     )

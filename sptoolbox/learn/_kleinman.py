@@ -12,9 +12,12 @@ so on each learning interval
 Every quadratic form ``y'My`` equals ``sum_(a<=b) c_ab(M) y_a y_b`` with ``c_aa = M_aa``, ``c_ab = M_ab + M_ba``,
 so only the symmetric part of ``K_k' R K_(k+1)`` matters, and the equation is linear in
 ``theta = [vech P_k, vec K_(k+1)]`` (``r(r+1)/2 + r m`` unknowns) with coefficients that are fixed combinations
-of the data columns ``Z = [delta_sym, I_sym, I_yu]``: ``Theta_k = Z W_k`` and ``Phi_k = Z w_k``. ``Z`` is
-factored once, ``Z = Q_Z R_Z``, and since ``||Z v|| = ||R_Z v||`` every iteration solves the small problem
-``min ||R_Z (W_k theta - w_k)||`` whose size depends on the unknowns only, not on the number of samples.
+of the data columns ``Z = [delta_sym, I_sym, I_yu]``: ``Theta_k = Z W_k`` and ``Phi_k = Z w_k``. The Gram
+matrix ``G = Z'Z`` is formed once, and every iteration solves the normal equations
+``W_k' G W_k theta = W_k' G w_k`` (equilibrated, Cholesky) whose size depends on the unknowns only, not on the
+number of samples. When they are too ill-conditioned to trust (reciprocal condition below 1e-12, i.e.
+``cond(Theta_k)`` above about 1e6) the iteration falls back to a least-squares solve on the triangular factor
+of ``Z`` (``||Z v|| = ||R_Z v||``), which also decides the numerical rank.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 
 from sptoolbox.errors import ConvergenceError, DimensionError, RankError
 
@@ -59,7 +63,7 @@ class IterationRecord:
     min_eig_P : float
         Smallest eigenvalue of ``P_k``.
     system_shape : tuple of int
-        Shape of the least-squares matrix solved in this iteration: (min(n_intervals, n_features), unknowns).
+        Shape of the linear system solved in this iteration: (unknowns, unknowns).
     """
 
     k: int
@@ -90,7 +94,7 @@ class KleinmanResult:
     unknowns : int
         ``r(r+1)/2 + r m``.
     factor_shape : tuple of int
-        Shape of the triangular factor ``R_Z`` of the data block, formed once.
+        Shape of the Gram matrix ``Z'Z`` of the data block, formed once: (n_features, n_features).
     """
 
     K: np.ndarray
@@ -111,6 +115,26 @@ def _sym_coefficients(M: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarr
     c = M[iu, ju] + M[ju, iu]
     c[iu == ju] *= 0.5
     return c
+
+
+def _coupling_adjoint(M: np.ndarray, V: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarray:
+    """``C' V`` for the coupling ``C vec(X) = c(M X)`` with ``M = K_k' R`` (r, m), ``X`` (m, r), vec column-major.
+
+    ``c(M X)_ab = (M X)_ab + (M X)_ba`` (once on the diagonal), so ``<C vec X, w> = <M' W, X>`` with ``W`` the
+    symmetric matrix holding ``w_ab`` in both ``(a, b)`` and ``(b, a)``: ``C' w = vec(M' W)``. Applied to every
+    column of ``V`` (s, p) with one batched product, this costs O(p m r^2) and never forms ``C`` (s, r m).
+
+    Returns
+    -------
+    ndarray of shape (r m, p)
+    """
+    r, m = M.shape
+    p = V.shape[1]
+    W = np.empty((p, r, r))
+    W[:, iu, ju] = V.T
+    W[:, ju, iu] = V.T
+    MW = np.matmul(M.T, W)  # (p, m, r)
+    return MW.transpose(0, 2, 1).reshape(p, r * m).T
 
 
 def _check_weights(Q: np.ndarray, R: np.ndarray, K0: np.ndarray, r: int, m: int) -> None:
@@ -135,9 +159,9 @@ def kleinman_offpolicy(
 
     Iteration ``k`` solves, in the least-squares sense over all intervals,
     ``delta·vech-coeffs(P_k) - 2 ∫ (u + K_k y)' R K_(k+1) y = -∫ y'(Q + K_k' R K_k) y`` for the symmetric
-    ``P_k`` and the gain ``K_(k+1)``. The data block ``Z = [delta_sym, I_sym, I_yu]`` is QR-factored once; each
-    iteration then costs a least-squares solve of shape (min(n_intervals, n_features), unknowns), independent of
-    the number of samples.
+    ``P_k`` and the gain ``K_(k+1)``. The Gram matrix of the data block ``Z = [delta_sym, I_sym, I_yu]`` is formed
+    once; each iteration then solves normal equations of size (unknowns, unknowns), independent of the number of
+    samples (with a QR least-squares fallback for ill-conditioned iterations).
 
     Parameters
     ----------
@@ -184,46 +208,50 @@ def kleinman_offpolicy(
     unknowns = s + rm
     iu, ju = np.triu_indices(r)
     offdiag = iu != ju
-    # Row (a, b) of c(K_k' R X) is made of rows a + b r and b + a r of kron(I_r, K_k' R) (column-major vec).
-    rows_ab = iu + ju * r
-    rows_ba = ju + iu * r
+    c_off = np.where(offdiag, 2.0, 1.0)  # vech coefficients of P in y'P y
 
-    # The only pass over the data: Householder QR of Z. Z may be rank-deficient (on exact data delta_sym is a
-    # combination of I_sym and I_yu); ||Z v|| = ||R_Z v|| holds regardless.
-    Z = data.Z
-    if Z.shape[0] > Z.shape[1]:
-        R_Z = scipy.linalg.qr(Z, mode="r", check_finite=False)[0][: Z.shape[1]]
-    else:
-        R_Z = Z  # already no taller than wide: nothing to compress
-    R_P = R_Z[:, :s] * np.where(offdiag, 2.0, 1.0)  # P-block of R_Z W_k: fixed across iterations
-    R_I, R_U = R_Z[:, s : 2 * s], R_Z[:, 2 * s :]
-    RU_E = R_U @ np.kron(np.eye(r), R)  # input block: vec(R K) = (I_r ⊗ R) vec K, fixed too
-    system_shape = (R_Z.shape[0], unknowns)
+    # The only pass over the data: the Gram matrix G = Z'Z of Z = [delta_sym, I_sym, I_yu], formed once by
+    # build_data_matrices. Theta_k = Z W_k, so the normal equations W_k' G W_k theta = W_k' G w_k involve only
+    # fixed blocks of G and the small matrices built from K_k: each iteration costs O(unknowns^3), whatever
+    # the number of intervals. Ill-conditioned iterations fall back to a QR least-squares solve.
+    G = data.gram
+    sl_D, sl_S, sl_U = slice(0, s), slice(s, 2 * s), slice(2 * s, 2 * s + rm)
+    E = np.kron(np.eye(r), R)  # vec(R K) = (I_r ⊗ R) vec K
+    G_DD = G[sl_D, sl_D] * np.outer(c_off, c_off)
+    G_DS = G[sl_D, sl_S] * c_off[:, None]
+    G_DE = (G[sl_D, sl_U] @ E) * c_off[:, None]
+    G_SS = G[sl_S, sl_S]
+    G_SE = G[sl_S, sl_U] @ E
+    G_EE = E.T @ G[sl_U, sl_U] @ E
+    system_shape = (unknowns, unknowns)
+    fallback: dict[str, np.ndarray] = {}
 
     history: list[IterationRecord] = []
     P_prev: np.ndarray | None = None
     P0_norm = 0.0
     converged = False
     for k in range(max_iter):
-        L = np.kron(np.eye(r), K.T @ R)
-        C_K = L[rows_ab] + L[rows_ba] * offdiag[:, None]  # c(K_k' R X) as a matrix acting on vec X
-        A = np.hstack([R_P, -2.0 * (R_I @ C_K + RU_E)])  # = R_Z W_k
-        b = -(R_I @ _sym_coefficients(Q + K.T @ R @ K, iu, ju))  # = R_Z w_k
-        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
+        KR = K.T @ R
+        q = _sym_coefficients(Q + KR @ K, iu, ju)
+        if not (np.all(np.isfinite(KR)) and np.all(np.isfinite(q))):
             raise ConvergenceError(f"iteration {k}: the gain K_{k} is not finite; the iteration diverged", history)
+        # C_K = c(K_k' R X) as a matrix acting on vec X is only ever applied through its adjoint.
+        GSS_C = _coupling_adjoint(KR, G_SS, iu, ju).T  # G_SS C_K, (s, rm)
+        N12 = -2.0 * (_coupling_adjoint(KR, G_DS.T, iu, ju).T + G_DE)
+        CtGSE = _coupling_adjoint(KR, G_SE, iu, ju)
+        N22 = 4.0 * (_coupling_adjoint(KR, GSS_C, iu, ju) + CtGSE + CtGSE.T + G_EE)
+        N = np.block([[G_DD, N12], [N12.T, N22]])
+        GSS_q = G_SS @ q
+        rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], iu, ju)[:, 0] + G_SE.T @ q)])
+        phi2 = float(q @ GSS_q)  # ||Phi_k||^2
 
-        # Column equilibration keeps the rank decision independent of the units of P and K.
-        scale = np.linalg.norm(A, axis=0)
-        scale[scale == 0] = 1.0
-        theta_s, _, rank, _ = scipy.linalg.lstsq(A / scale, b, lapack_driver="gelsy", check_finite=False)
-        if rank < unknowns:
-            raise RankError(
-                f"iteration {k}: Theta_{k} has numerical rank {rank} of the {unknowns} needed; the data do not "
-                "determine P_k and K_(k+1) (check the rank condition and the initial gain)"
-            )
-        theta = theta_s / scale
-        residual = float(np.linalg.norm(A @ theta - b))
-        b_norm = float(np.linalg.norm(b))
+        theta = _solve_normal(N, rhs)
+        if theta is None:
+            C_K = _coupling_adjoint(KR, np.eye(s), iu, ju).T  # dense (s, rm), only on this slow path
+            theta = _solve_qr(data, fallback, C_K, E, q, c_off, k, unknowns)
+        # ||Theta theta - Phi||^2 from the Gram blocks (clipped: round-off can make it slightly negative)
+        residual = float(np.sqrt(max(theta @ N @ theta - 2.0 * theta @ rhs + phi2, 0.0)))
+        b_norm = float(np.sqrt(max(phi2, 0.0)))
 
         P = np.zeros((r, r))
         P[iu, ju] = theta[:s]
@@ -285,5 +313,58 @@ def kleinman_offpolicy(
         history=history,
         converged=converged,
         unknowns=unknowns,
-        factor_shape=R_Z.shape,
+        factor_shape=G.shape,
     )
+
+
+# Reciprocal condition (LAPACK pocon, 1-norm) below which the equilibrated normal equations are not trusted:
+# cond(N) = cond(Theta)^2, so this accepts Theta up to a condition of about 1e6.
+_RCOND_MIN = 1e-12
+
+
+def _solve_normal(N: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """Solve the normal equations by Cholesky after symmetric equilibration; None if ill-conditioned."""
+    d = np.sqrt(np.diag(N))
+    if not np.all(np.isfinite(d)) or np.any(d <= 0):
+        return None
+    Ns = N / np.outer(d, d)
+    try:
+        cf = scipy.linalg.cho_factor(Ns, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    anorm = float(np.abs(Ns).sum(axis=0).max())
+    rcond, info = scipy.linalg.lapack.dpocon(cf[0], anorm, uplo="U")
+    if info != 0 or not rcond >= _RCOND_MIN:
+        return None
+    return scipy.linalg.cho_solve(cf, rhs / d, check_finite=False) / d
+
+
+def _solve_qr(
+    data: DataMatrices,
+    cache: dict[str, np.ndarray],
+    C_K: np.ndarray,
+    E: np.ndarray,
+    q: np.ndarray,
+    c_off: np.ndarray,
+    k: int,
+    unknowns: int,
+) -> np.ndarray:
+    """Least squares through the triangular factor of Z (formed once, on first need); reports the rank."""
+    if "R_Z" not in cache:
+        Z = data.Z
+        cache["R_Z"] = scipy.linalg.qr(Z, mode="r", check_finite=False)[0][: min(Z.shape)] if Z.shape[0] > Z.shape[
+            1] else Z
+    R_Z = cache["R_Z"]
+    s = c_off.size
+    R_D, R_S, R_U = R_Z[:, :s] * c_off, R_Z[:, s : 2 * s], R_Z[:, 2 * s :]
+    A = np.hstack([R_D, -2.0 * (R_S @ C_K + R_U @ E)])
+    b = -(R_S @ q)
+    scale = np.linalg.norm(A, axis=0)
+    scale[scale == 0] = 1.0
+    theta_s, _, rank, _ = scipy.linalg.lstsq(A / scale, b, lapack_driver="gelsy", check_finite=False)
+    if rank < unknowns:
+        raise RankError(
+            f"iteration {k}: Theta_{k} has numerical rank {rank} of the {unknowns} needed; the data do not "
+            "determine P_k and K_(k+1) (check the rank condition and the initial gain)"
+        )
+    return theta_s / scale

@@ -51,27 +51,42 @@ def test_p_monotone_non_increasing(simulate):
 
 
 def test_iteration_size_does_not_depend_on_sample_count(simulate, monkeypatch):
-    """Every least-squares solve has `unknowns` columns and at most n_features rows, for any record length."""
+    """Every iteration solves a system of size `unknowns` built from the Gram blocks, for any record length."""
+    import sptoolbox.learn._kleinman as core
+
     solved: list[tuple[int, ...]] = []
-    real_lstsq = scipy.linalg.lstsq
+    real_solve = core._solve_normal
 
-    def spy(a, b, *args, **kwargs):
-        solved.append(np.shape(a))
-        return real_lstsq(a, b, *args, **kwargs)
+    def spy(N, rhs):
+        solved.append(np.shape(N))
+        return real_solve(N, rhs)
 
-    monkeypatch.setattr(scipy.linalg, "lstsq", spy)
+    monkeypatch.setattr(core, "_solve_normal", spy)
     shapes = {}
     for t_final in (10.0, 40.0):
         traj = _record(simulate, t_final=t_final)
         data = build_data_matrices(traj.t, traj.x, traj.u, interval=0.1)
         solved.clear()
         res = kleinman_offpolicy(data, Q2, R1, np.zeros((1, 2)))
-        assert solved and all(shape == (data.n_features, data.unknowns) for shape in solved)
-        assert all(rec.system_shape == (data.n_features, data.unknowns) for rec in res.history)
+        assert solved and all(shape == (data.unknowns, data.unknowns) for shape in solved)
+        assert all(rec.system_shape == (data.unknowns, data.unknowns) for rec in res.history)
         assert res.factor_shape == (data.n_features, data.n_features)
         shapes[data.n_intervals] = res.history[0].system_shape
     assert set(shapes) == {100, 400}
     assert len(set(shapes.values())) == 1
+
+
+def test_ill_conditioned_iteration_falls_back_to_qr(simulate, monkeypatch):
+    """When the normal equations are not trusted, the QR path gives the same answer."""
+    import sptoolbox.learn._kleinman as core
+
+    traj = _record(simulate)
+    data = build_data_matrices(traj.t, traj.x, traj.u, interval=0.1)
+    fast = kleinman_offpolicy(data, Q2, R1, np.zeros((1, 2)))
+    monkeypatch.setattr(core, "_solve_normal", lambda N, rhs: None)
+    slow = kleinman_offpolicy(data, Q2, R1, np.zeros((1, 2)))
+    assert_allclose(slow.K, fast.K, rtol=1e-9)
+    assert_allclose(slow.P, fast.P, rtol=1e-9)
 
 
 def test_non_stabilizing_initial_gain_raises_with_history(simulate):
