@@ -7,6 +7,7 @@ Exit status: 0 success, 2 bad input (one ``error: ...`` line on stderr), 1 faile
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import sys
@@ -73,17 +74,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_reference)
 
-    _add_learning_commands(sub)
+    for module in _COMMAND_MODULES:
+        try:  # TEMPORARY while certify/bench land
+            mod = importlib.import_module(f"sptoolbox.{module}")
+        except ModuleNotFoundError:
+            continue
+        mod.register(sub)
     return parser
 
 
-def _add_learning_commands(sub: Any) -> None:
-    """Commands of the learning layer; registered only if that layer is present."""
-    try:
-        from . import _cli_learn
-    except ImportError:  # pragma: no cover - the learning layer ships with the package
-        return
-    _cli_learn.register(sub)
+# Each module adds its subcommands with register(subparsers); they import nothing heavy at module level.
+_COMMAND_MODULES = ("_cli_learn", "_cli_certify", "_cli_bench")
 
 
 # --------------------------------------------------------------------------- output helpers

@@ -16,7 +16,6 @@ from sptoolbox.reference import (
     full_lqr,
     gain_perturbation,
     lqr,
-    reference_summary,
     slow_gain_cost,
     slow_lqr,
     slow_to_full_gain,
@@ -161,16 +160,24 @@ def test_composite_between_optimum_and_slow_random(seed):
     assert J_opt - tol <= J_c <= J_s + tol
 
 
-def test_summary_against_independent_computation():
-    """A plant never seen by the code, checked against python-control to 1e-6 relative."""
+def test_summary_against_independent_computation(tmp_path, capsys):
+    """A plant never seen by the code, given as a JSON model file to the CLI, checked against python-control
+    to 1e-6 relative (issue 2, "Done when")."""
+    import json
+
+    from sptoolbox.cli import main
+    from sptoolbox.models import save_model
+
     control = pytest.importorskip("control")
     rng = np.random.default_rng(20261212)
     s = random_sp_system(rng, 3, 2, 2, eps=0.02)
     Q = np.diag([2.0, 1.0, 3.0])
     R = np.diag([1.0, 0.5])
     x0 = rng.normal(size=5)
-    plant = Plant(system=s, design=Design.build(3, 5, 2, Q=Q, R=R, x0=x0), name="unseen")
-    out = reference_summary(plant).to_dict()
+    path = tmp_path / "unseen.json"
+    save_model(Plant(system=s, design=Design.build(3, 5, 2, Q=Q, R=R, x0=x0), name="unseen"), path)
+    assert main(["reference", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
     iA22 = np.linalg.inv(s.A22)
     As = s.A11 - s.A12 @ iA22 @ s.A21
     Bs = s.B1 - s.A12 @ iA22 @ s.B2
