@@ -1,0 +1,320 @@
+"""Learners for clustered consensus networks (paper Sections 5-6, Algorithm 3) on the one Kleinman core.
+
+They receive cluster membership as a design input (which agent a local aggregator averages), never the model:
+
+- :class:`ClusterADP` (centralized reduced design): the cluster averages ``y = T x`` from local aggregators are
+  the signal, the reduced input ``u_tilde`` (back-projected to the agents by ``u = M u_tilde``) is the input.
+- :class:`DecentralizedClusterADP` (Algorithm 3): one small iteration per cluster on its own average
+  ``y^alpha`` and its own input ``u_tilde^alpha``, with per-cluster weights ``Q^alpha``, ``R^alpha``.
+"""
+
+from __future__ import annotations
+
+import numbers
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from sptoolbox.errors import DataError, DimensionError, ModelError, NotFittedError
+
+from ._adp import OffPolicyADP
+from ._data import as_signal, build_data_matrices
+from ._kleinman import IterationRecord, kleinman_offpolicy
+from ._weights import validate_weights
+
+__all__ = ["ClusterADP", "DecentralizedClusterADP", "cluster_averages"]
+
+
+def _check_clusters(clusters: Any) -> list[np.ndarray]:
+    """Clusters as lists of 0-based agent indices that partition ``range(n)``."""
+    if isinstance(clusters, str | bytes) or not isinstance(clusters, Sequence) or len(clusters) == 0:
+        raise ModelError("clusters must be a non-empty list of lists of agent indices")
+    out = []
+    for a, members in enumerate(clusters):
+        idx = np.asarray(members)
+        if idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
+            raise ModelError(f"cluster {a} must be a non-empty list of integer agent indices; found {members!r}")
+        out.append(idx.astype(int))
+    allidx = np.concatenate(out)
+    n = allidx.size
+    if allidx.min() < 0 or allidx.max() >= n or np.unique(allidx).size != n:
+        seen: dict[int, int] = {}
+        for a, idx in enumerate(out):
+            for i in idx:
+                if int(i) in seen:
+                    raise ModelError(f"agent {int(i)} is in cluster {seen[int(i)]} and in cluster {a}")
+                seen[int(i)] = a
+        missing = sorted(set(range(n)) - set(seen))
+        raise ModelError(
+            f"clusters must partition the agents 0..{n - 1}; agent(s) {missing[:5]} are missing "
+            f"(largest index given: {int(allidx.max())})"
+        )
+    return out
+
+
+def cluster_averages(x: np.ndarray, clusters: Sequence[np.ndarray], state_dim: int) -> np.ndarray:
+    """Cluster averages ``y = (T1 ⊗ I_s) x`` of agent states, computed from membership alone.
+
+    Parameters
+    ----------
+    x : ndarray of shape (N, n s)
+        Agent states, agent ``i`` occupying columns ``i s .. i s + s - 1``.
+    clusters : list of index arrays
+    state_dim : int
+        ``s``.
+
+    Returns
+    -------
+    ndarray of shape (N, r s)
+        Cluster ``alpha`` occupies columns ``alpha s .. alpha s + s - 1``.
+    """
+    N = x.shape[0]
+    xs = x.reshape(N, -1, state_dim)
+    return np.concatenate([xs[:, idx, :].mean(axis=1) for idx in clusters], axis=1)
+
+
+def _reduced_input(u: np.ndarray, clusters: Sequence[np.ndarray], state_dim: int) -> np.ndarray:
+    """The reduced input: ``u`` itself when it has r s columns, else agent inputs averaged per cluster.
+
+    Agent-level inputs must be back-projected (``u = M u_tilde``: equal for all agents of a cluster), otherwise
+    there is no reduced input to learn a gain for.
+    """
+    r, n = len(clusters), sum(idx.size for idx in clusters)
+    if u.shape[1] == r * state_dim:
+        return u
+    if u.shape[1] != n * state_dim:
+        raise DataError(
+            f"u has {u.shape[1]} columns; expected {r * state_dim} (the reduced input u_tilde) or {n * state_dim} "
+            f"(agent inputs u = M u_tilde) for {r} clusters of {n} agents with state dimension {state_dim}"
+        )
+    us = u.reshape(u.shape[0], n, state_dim)
+    out = []
+    for a, idx in enumerate(clusters):
+        block = us[:, idx, :]
+        mean = block.mean(axis=1)
+        spread = float(np.max(np.abs(block - mean[:, None, :]), initial=0.0))
+        if spread > 1e-9 * max(1.0, float(np.max(np.abs(block), initial=0.0))):
+            raise DataError(
+                f"agent inputs of cluster {a} differ (by up to {spread:.3g}): the data were not generated with "
+                "u = M u_tilde, so there is no reduced input; record u_tilde instead"
+            )
+        out.append(mean)
+    return np.concatenate(out, axis=1)
+
+
+def _state_dim(x: np.ndarray, n_agents: int, given: int | None) -> int:
+    if given is not None:
+        if not (isinstance(given, numbers.Integral) and given >= 1):
+            raise ModelError(f"state_dim must be a positive integer; got {given!r}")
+        s = int(given)
+    else:
+        if x.shape[1] % n_agents:
+            raise DataError(f"x has {x.shape[1]} columns, not a multiple of the {n_agents} agents in clusters")
+        s = x.shape[1] // n_agents
+    if x.shape[1] != n_agents * s:
+        raise DataError(f"x has {x.shape[1]} columns; expected {n_agents * s} ({n_agents} agents x state_dim {s})")
+    return s
+
+
+class ClusterADP(OffPolicyADP):
+    """Centralized reduced-dimensional ADP for a clustered network (paper Section 5).
+
+    Local aggregators average the states of their cluster; the central learner feeds these averages
+    ``y = T x`` (r s columns) and the reduced input ``u_tilde`` (back-projected to the agents by
+    ``u = M u_tilde``) to the Kleinman core. By the SP analysis of Section 5 the learned gain is the aggregate
+    slow-model LQR gain ``Kbar`` up to O(eps).
+
+    Parameters
+    ----------
+    clusters : list of lists of int
+        Agent indices (0-based) of each cluster; any order, must partition the agents.
+    state_dim : int, optional
+        Agent state dimension ``s`` (default: ``x`` columns / number of agents).
+    Q, R, K0, tol, max_iter, discard, interval, raise_on_max_iter
+        As in :class:`OffPolicyADP`, for the reduced signal (r s) and reduced input (r s).
+
+    Notes
+    -----
+    ``fit`` reads ``trajectory.x`` (agent states, N x n s) and ``trajectory.u``: either the reduced input
+    (N x r s) or the agent inputs (N x n s), which must then equal ``M u_tilde``. Fitted attributes as in
+    :class:`OffPolicyADP`; ``K_`` has shape (r s, r s) and the control is ``u = -M K_ T x``.
+    """
+
+    def __init__(self, *, clusters: Any, state_dim: int | None = None, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.clusters = clusters
+        self.state_dim = state_dim
+
+    def get_params(self) -> dict[str, Any]:
+        """Hyperparameters passed to ``__init__``, by name."""
+        return {"clusters": self.clusters, "state_dim": self.state_dim, **super().get_params()}
+
+    def _select_signal(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+        for attr in ("t", "u", "x"):
+            if getattr(trajectory, attr, None) is None:
+                raise DataError(f"{type(self).__name__} needs trajectory.{attr} (agent states x), which is missing")
+        clusters = _check_clusters(self.clusters)
+        n = sum(idx.size for idx in clusters)
+        t = np.asarray(trajectory.t, dtype=float)
+        x = as_signal(trajectory.x, "x", t.shape[0] if t.ndim == 1 else None)
+        s = _state_dim(x, n, self.state_dim)
+        u = as_signal(trajectory.u, "u", x.shape[0])
+        return t, cluster_averages(x, clusters, s), _reduced_input(u, clusters, s), "y"
+
+
+class DecentralizedClusterADP:
+    """Cluster-wise decentralized ADP (paper Algorithm 3): one small Kleinman iteration per cluster.
+
+    Cluster ``alpha`` learns ``K^alpha`` (s x s) from its own average ``y^alpha`` (s columns) and its own input
+    ``u_tilde^alpha`` only, with its own weights; the result is the block-diagonal gain
+    ``K = blkdiag(K^1, ..., K^r)`` applied as ``u = -M K T x``. Each cluster's work is independent of the others.
+
+    Parameters
+    ----------
+    clusters : list of lists of int
+        Agent indices of each cluster (0-based, any order, a partition).
+    Q, R : float, array_like (s, s), or a list of those (one per cluster)
+        Per-cluster weights ``Q^alpha``, ``R^alpha``; a single value applies to every cluster.
+    K0 : None, array_like (s, s), or list of those
+        Per-cluster initial gains (default zeros: each cluster's decoupled model must then be stable).
+    state_dim : int, optional
+    tol, max_iter, discard, interval, raise_on_max_iter
+        As in :class:`OffPolicyADP`, shared by all clusters.
+
+    Attributes
+    ----------
+    K_ : ndarray of shape (r s, r s)
+        Block-diagonal gain.
+    gains_ : list of ndarray of shape (s, s)
+        ``K^alpha`` per cluster.
+    P_ : ndarray of shape (r s, r s)
+        Block-diagonal cost matrices.
+    history_ : list of list of IterationRecord
+        Per-cluster iteration histories.
+    n_iter_ : int
+        Largest iteration count over the clusters (``n_iter_per_cluster_`` has each).
+    converged_ : bool
+        All clusters converged.
+    n_samples_, unknowns_ : int
+        Intervals used and unknowns per cluster (``s(s+1)/2 + s^2``).
+    rank_, condition_ : int, float
+        Smallest rank and largest condition number over the clusters.
+    exploration_time_, interval_, learn_time_ : float
+    """
+
+    def __init__(
+        self,
+        *,
+        clusters: Any,
+        Q: Any,
+        R: Any,
+        K0: Any = None,
+        state_dim: int | None = None,
+        tol: float = 1e-8,
+        max_iter: int = 50,
+        discard: float = 0.0,
+        interval: float | None = None,
+        raise_on_max_iter: bool = True,
+    ) -> None:
+        self.clusters = clusters
+        self.Q = Q
+        self.R = R
+        self.K0 = K0
+        self.state_dim = state_dim
+        self.tol = tol
+        self.max_iter = max_iter
+        self.discard = discard
+        self.interval = interval
+        self.raise_on_max_iter = raise_on_max_iter
+
+    _FITTED = frozenset({"K_", "gains_", "P_", "history_", "n_iter_", "n_iter_per_cluster_", "converged_",
+                         "n_samples_", "unknowns_", "rank_", "condition_", "exploration_time_", "interval_",
+                         "learn_time_"})
+
+    def __getattr__(self, name: str) -> Any:
+        if name in type(self)._FITTED:
+            raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(trajectory) first")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def get_params(self) -> dict[str, Any]:
+        """Hyperparameters passed to ``__init__``, by name."""
+        return {k: getattr(self, k) for k in ("clusters", "Q", "R", "K0", "state_dim", "tol", "max_iter",
+                                              "discard", "interval", "raise_on_max_iter")}
+
+    @staticmethod
+    def _per_cluster(value: Any, r: int, name: str) -> list[Any]:
+        """A single weight (scalar or 2-D) for every cluster, or a list of r of them (1-D or 3-D overall)."""
+        try:
+            ndim = np.ndim(value)
+        except ValueError:  # a ragged list mixing scalars and matrices: per-cluster values of mixed kinds
+            ndim = -1
+        if ndim in (0, 2):
+            return [value] * r
+        if isinstance(value, list | tuple):
+            if len(value) != r:
+                raise DimensionError(f"{name} lists {len(value)} per-cluster values; expected one per cluster ({r})")
+            return list(value)
+        raise DimensionError(f"{name} must be a scalar, an (s, s) matrix, or a list of one per cluster")
+
+    def fit(self, trajectory: Any) -> DecentralizedClusterADP:
+        """Learn ``K^alpha`` for every cluster from one trajectory (agent states ``x``, input ``u``).
+
+        Returns
+        -------
+        self
+        """
+        start = time.perf_counter()
+        for attr in ("t", "u", "x"):
+            if getattr(trajectory, attr, None) is None:
+                raise DataError(f"{type(self).__name__} needs trajectory.{attr} (agent states x), which is missing")
+        clusters = _check_clusters(self.clusters)
+        r = len(clusters)
+        n = sum(idx.size for idx in clusters)
+        t = np.asarray(trajectory.t, dtype=float)
+        x = as_signal(trajectory.x, "x", t.shape[0] if t.ndim == 1 else None)
+        s = _state_dim(x, n, self.state_dim)
+        y = cluster_averages(x, clusters, s)
+        u = _reduced_input(as_signal(trajectory.u, "u", x.shape[0]), clusters, s)
+        Qs = self._per_cluster(self.Q, r, "Q")
+        Rs = self._per_cluster(self.R, r, "R")
+        K0s = self._per_cluster(self.K0, r, "K0") if self.K0 is not None else [None] * r
+        interval = self.interval if self.interval is not None else getattr(trajectory, "interval", None)
+
+        gains, Ps, histories, iters, datas, conv = [], [], [], [], [], []
+        for a in range(r):
+            cols = slice(a * s, (a + 1) * s)
+            try:
+                Q, R, K0 = validate_weights(Qs[a], Rs[a], K0s[a], s, s, f"y^{a}")
+            except (DimensionError, ModelError) as exc:
+                raise type(exc)(f"cluster {a}: {exc}") from None
+            data = build_data_matrices(t, y[:, cols], u[:, cols], interval=interval, discard=self.discard,
+                                       signal_name=f"y^{a} (average of cluster {a})")
+            res = kleinman_offpolicy(data, Q, R, K0, tol=float(self.tol), max_iter=int(self.max_iter),
+                                     raise_on_max_iter=bool(self.raise_on_max_iter))
+            gains.append(res.K)
+            Ps.append(res.P)
+            histories.append(res.history)
+            iters.append(res.n_iter)
+            datas.append(data)
+            conv.append(res.converged)
+        self.gains_ = gains
+        self.K_ = scipy.linalg.block_diag(*gains)
+        self.P_ = scipy.linalg.block_diag(*Ps)
+        self.history_: list[list[IterationRecord]] = histories
+        self.n_iter_per_cluster_ = iters
+        self.n_iter_ = max(iters)
+        self.converged_ = all(conv)
+        self.n_samples_ = datas[0].n_intervals
+        self.unknowns_ = datas[0].unknowns
+        self.rank_ = min(d.rank for d in datas)
+        self.condition_ = max(d.condition for d in datas)
+        self.exploration_time_ = datas[0].exploration_time
+        self.interval_ = datas[0].interval
+        self.learn_time_ = time.perf_counter() - start
+        return self
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n_clusters={len(self.clusters)})"
