@@ -98,6 +98,8 @@ class OffPolicyADP:
     """
 
     _signal_attr: ClassVar[str | None] = None
+    # Learned attributes: asking for one before fit raises NotFittedError (subclasses may add their own).
+    _fitted_attrs: ClassVar[frozenset[str]] = _FITTED
 
     def __init__(
         self,
@@ -122,7 +124,7 @@ class OffPolicyADP:
 
     def __getattr__(self, name: str) -> Any:
         # Only reached when normal lookup fails, i.e. for a fitted attribute before fit.
-        if name in _FITTED:
+        if name in type(self)._fitted_attrs:
             raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(trajectory) first")
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
@@ -142,6 +144,12 @@ class OffPolicyADP:
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items() if k in ("Q", "R", "interval"))
         return f"{type(self).__name__}({params})"
+
+    def _check_stopping_rule(self) -> None:
+        if not (isinstance(self.tol, numbers.Real) and self.tol > 0):
+            raise ValueError(f"tol must be a positive number; got {self.tol!r}")
+        if not (isinstance(self.max_iter, numbers.Integral) and self.max_iter >= 1):
+            raise ValueError(f"max_iter must be a positive integer; got {self.max_iter!r}")
 
     def _select_signal(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
         """Return ``(t, signal, u, signal_name)`` of the trajectory fed to the core."""
@@ -171,10 +179,7 @@ class OffPolicyADP:
         self
         """
         start = time.perf_counter()
-        if not (isinstance(self.tol, numbers.Real) and self.tol > 0):
-            raise ValueError(f"tol must be a positive number; got {self.tol!r}")
-        if not (isinstance(self.max_iter, numbers.Integral) and self.max_iter >= 1):
-            raise ValueError(f"max_iter must be a positive integer; got {self.max_iter!r}")
+        self._check_stopping_rule()
 
         t, signal, u, name = self._select_signal(trajectory)
         n = np.shape(t)[0] if np.ndim(t) == 1 else None

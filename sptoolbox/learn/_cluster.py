@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from sptoolbox.errors import DataError, DimensionError, ModelError, NotFittedError
+from sptoolbox.errors import DataError, DimensionError, ModelError
 
 from ._adp import OffPolicyADP
 from ._data import as_signal, build_data_matrices
@@ -152,7 +152,8 @@ class ClusterADP(OffPolicyADP):
         """Hyperparameters passed to ``__init__``, by name."""
         return {"clusters": self.clusters, "state_dim": self.state_dim, **super().get_params()}
 
-    def _select_signal(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    def _cluster_data(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray], int]:
+        """``(t, y, u_tilde, clusters, s)``: cluster averages and reduced input from agent-level data."""
         for attr in ("t", "u", "x"):
             if getattr(trajectory, attr, None) is None:
                 raise DataError(f"{type(self).__name__} needs trajectory.{attr} (agent states x), which is missing")
@@ -162,10 +163,14 @@ class ClusterADP(OffPolicyADP):
         x = as_signal(trajectory.x, "x", t.shape[0] if t.ndim == 1 else None)
         s = _state_dim(x, n, self.state_dim)
         u = as_signal(trajectory.u, "u", x.shape[0])
-        return t, cluster_averages(x, clusters, s), _reduced_input(u, clusters, s), "y"
+        return t, cluster_averages(x, clusters, s), _reduced_input(u, clusters, s), clusters, s
+
+    def _select_signal(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+        t, y, u, _, _ = self._cluster_data(trajectory)
+        return t, y, u, "y"
 
 
-class DecentralizedClusterADP:
+class DecentralizedClusterADP(ClusterADP):
     """Cluster-wise decentralized ADP (paper Algorithm 3): one small Kleinman iteration per cluster.
 
     Cluster ``alpha`` learns ``K^alpha`` (s x s) from its own average ``y^alpha`` (s columns) and its own input
@@ -205,44 +210,7 @@ class DecentralizedClusterADP:
     exploration_time_, interval_, learn_time_ : float
     """
 
-    def __init__(
-        self,
-        *,
-        clusters: Any,
-        Q: Any,
-        R: Any,
-        K0: Any = None,
-        state_dim: int | None = None,
-        tol: float = 1e-8,
-        max_iter: int = 50,
-        discard: float = 0.0,
-        interval: float | None = None,
-        raise_on_max_iter: bool = True,
-    ) -> None:
-        self.clusters = clusters
-        self.Q = Q
-        self.R = R
-        self.K0 = K0
-        self.state_dim = state_dim
-        self.tol = tol
-        self.max_iter = max_iter
-        self.discard = discard
-        self.interval = interval
-        self.raise_on_max_iter = raise_on_max_iter
-
-    _FITTED = frozenset({"K_", "gains_", "P_", "history_", "n_iter_", "n_iter_per_cluster_", "converged_",
-                         "n_samples_", "unknowns_", "rank_", "condition_", "exploration_time_", "interval_",
-                         "learn_time_"})
-
-    def __getattr__(self, name: str) -> Any:
-        if name in type(self)._FITTED:
-            raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(trajectory) first")
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
-    def get_params(self) -> dict[str, Any]:
-        """Hyperparameters passed to ``__init__``, by name."""
-        return {k: getattr(self, k) for k in ("clusters", "Q", "R", "K0", "state_dim", "tol", "max_iter",
-                                              "discard", "interval", "raise_on_max_iter")}
+    _fitted_attrs = OffPolicyADP._fitted_attrs | {"gains_", "n_iter_per_cluster_"}
 
     @staticmethod
     def _per_cluster(value: Any, r: int, name: str) -> list[Any]:
@@ -267,17 +235,9 @@ class DecentralizedClusterADP:
         self
         """
         start = time.perf_counter()
-        for attr in ("t", "u", "x"):
-            if getattr(trajectory, attr, None) is None:
-                raise DataError(f"{type(self).__name__} needs trajectory.{attr} (agent states x), which is missing")
-        clusters = _check_clusters(self.clusters)
+        self._check_stopping_rule()
+        t, y, u, clusters, s = self._cluster_data(trajectory)
         r = len(clusters)
-        n = sum(idx.size for idx in clusters)
-        t = np.asarray(trajectory.t, dtype=float)
-        x = as_signal(trajectory.x, "x", t.shape[0] if t.ndim == 1 else None)
-        s = _state_dim(x, n, self.state_dim)
-        y = cluster_averages(x, clusters, s)
-        u = _reduced_input(as_signal(trajectory.u, "u", x.shape[0]), clusters, s)
         Qs = self._per_cluster(self.Q, r, "Q")
         Rs = self._per_cluster(self.R, r, "R")
         K0s = self._per_cluster(self.K0, r, "K0") if self.K0 is not None else [None] * r
@@ -316,5 +276,3 @@ class DecentralizedClusterADP:
         self.learn_time_ = time.perf_counter() - start
         return self
 
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(n_clusters={len(self.clusters)})"
