@@ -1,5 +1,7 @@
 """Plant models: LTI and singularly perturbed systems, design weights, model files, catalogue."""
 
+from ._coherency import CoherencyResult as CoherencyResult
+from ._coherency import identify_clusters as identify_clusters
 from ._decompose import SPDecomposition as SPDecomposition
 from ._decompose import decompose as decompose
 from ._decoupling import ChangDecoupling as ChangDecoupling
@@ -13,11 +15,24 @@ from ._files import parse_model as parse_model
 from ._files import save_model as save_model
 from ._lti import LTISystem as LTISystem
 from ._lti import from_statespace as from_statespace
+from ._network import DENSE_LIMIT as DENSE_LIMIT
+from ._network import ClusteredNetwork as ClusteredNetwork
+from ._network import NetworkDesign as NetworkDesign
+from ._network import NetworkPlant as NetworkPlant
+from ._network import network25 as network25
+from ._network import network25_model as network25_model
+from ._network import network_to_dict as network_to_dict
+from ._network import parse_network as parse_network
 from ._sp import SingularlyPerturbedSystem as SingularlyPerturbedSystem
 
 __all__ = [
     "CATALOGUE",
+    "DENSE_LIMIT",
     "ChangDecoupling",
+    "ClusteredNetwork",
+    "CoherencyResult",
+    "NetworkDesign",
+    "NetworkPlant",
     "Design",
     "LTISystem",
     "Plant",
@@ -26,6 +41,11 @@ __all__ = [
     "chang_decoupling",
     "decompose",
     "from_statespace",
+    "identify_clusters",
+    "network25",
+    "network25_model",
+    "network_to_dict",
+    "parse_network",
     "load_model",
     "model_to_dict",
     "parse_model",

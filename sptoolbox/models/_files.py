@@ -28,6 +28,7 @@ from ..errors import ModelError, ModelFileError, SptoolboxError
 from ._checks import as_matrix
 from ._decompose import decompose
 from ._design import Design, Plant
+from ._network import NetworkPlant, network25_model, network_to_dict, parse_network
 from ._sp import SingularlyPerturbedSystem, check_eps
 
 __all__ = ["load_model", "parse_model", "save_model", "model_to_dict", "dumps_toml", "CATALOGUE"]
@@ -64,6 +65,7 @@ CATALOGUE: dict[str, dict[str, Any]] = {
         "description": "Section 7.1 plant with output q = C x, C = [[1, 1, 0, 0], [0, 0, 1, 1]] (paper Section 7.3)",
         "C": [[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]],
     },
+    "network25": network25_model(),
 }
 
 
@@ -71,7 +73,7 @@ def _wrap(exc: SptoolboxError, where: str) -> ModelFileError:
     return ModelFileError(f"{where}: {exc}")
 
 
-def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None) -> Plant:
+def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None) -> Plant | NetworkPlant:
     """Build a :class:`Plant` from the dictionary form of a model file.
 
     Parameters
@@ -85,7 +87,8 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
 
     Returns
     -------
-    Plant
+    Plant or NetworkPlant
+        A :class:`NetworkPlant` for ``kind = "clustered_network"``.
 
     Raises
     ------
@@ -96,12 +99,14 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         raise ModelFileError(f"{source}: a model file must hold a table/object at the top level")
     kind = data.get("kind")
     if kind is None:
-        raise ModelFileError(f"{source}: missing key 'kind'; expected one of 'singularly_perturbed', 'lti'")
+        raise ModelFileError(
+            f"{source}: missing key 'kind'; expected one of 'singularly_perturbed', 'lti', 'clustered_network'"
+        )
     if kind == "clustered_network":
-        raise ModelFileError(f"{source}: kind 'clustered_network' is not supported yet by this version")
+        return parse_network(data, source=source, eps=eps)
     if kind not in _OPTIONAL:
         raise ModelFileError(
-            f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti'"
+            f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti', 'clustered_network'"
         )
     required = _SP_KEYS if kind == "singularly_perturbed" else _LTI_KEYS
     allowed = required | _COMMON | _OPTIONAL[kind]
@@ -183,7 +188,7 @@ def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyP
     return Design.build(system.n_slow, n, system.n_inputs, **values)
 
 
-def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> Plant:
+def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> Plant | NetworkPlant:
     """Load a plant from a built-in name or a ``.toml`` / ``.json`` model file.
 
     Parameters
@@ -237,8 +242,10 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
     return parse_model(data, source=key, eps=eps)
 
 
-def model_to_dict(plant: Plant) -> dict[str, Any]:
+def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:
     """Dictionary (file) form of a plant; LTI plants keep the form they were read in."""
+    if isinstance(plant, NetworkPlant):
+        return network_to_dict(plant)
     if plant.kind == "lti" and plant.raw:
         return {k: v for k, v in plant.raw.items()}
     s = plant.system
@@ -307,7 +314,7 @@ def atomic_write_text(path: Path, text: str, *, overwrite: bool) -> None:
         raise
 
 
-def save_model(plant: Plant, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+def save_model(plant: Plant | NetworkPlant, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Write ``plant`` as TOML or JSON (by the extension of ``path``), atomically.
 
     Raises

@@ -130,7 +130,7 @@ BAD_CASES = [
         {"kind": "lti", "A": [[-1.0, 0.0], [0.0, -100.0]], "B": [[1.0], [1.0]], "n_slow": 1.5},
         r"n_slow must be an integer",
     ),
-    ({"kind": "clustered_network"}, r"clustered_network' is not supported yet"),
+    ({"kind": "clustered_network"}, r"missing key\(s\) \['clusters', 'edges'\] for kind 'clustered_network'"),
 ]
 
 

@@ -1,0 +1,236 @@
+"""Slow coherency: find the clusters of a consensus network from its Laplacian (THEORY §5; Chow 1982, 1985).
+
+The ``r`` slowest eigenvectors ``V`` (n x r) of ``Lap`` span, up to O(eps), the cluster indicators ``U``: agents of
+one cluster have (nearly) equal rows of ``V``. Chow's grouping picks ``r`` reference agents by Gaussian
+elimination with complete pivoting on ``V``, forms ``Lg = V V1^-1`` (``V1`` the reference rows) and puts each agent
+in the column where its row of ``Lg`` is largest. k-means on the rows of ``V`` (started from Chow's grouping) is the
+alternative.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import AssumptionError, DimensionError, ModelError
+from ._network import ClusteredNetwork, smallest_laplacian_eigenpairs
+
+__all__ = ["CoherencyResult", "identify_clusters"]
+
+
+@dataclass(frozen=True, eq=False)
+class CoherencyResult:
+    """Clusters found by slow coherency, with how coherent they are.
+
+    Attributes
+    ----------
+    clusters : tuple of tuples of int
+        The groups, each sorted, ordered by their smallest agent.
+    labels : ndarray of shape (n,)
+        Group index of every agent (into ``clusters``).
+    method : str
+        ``"chow"`` or ``"kmeans"``.
+    reference_agents : tuple of int
+        Chow's pivot agents (one per group, in the order of ``clusters``).
+    laplacian_eigenvalues : ndarray of shape (r + 1,)
+        The ``r + 1`` smallest eigenvalues of ``Lap``.
+    V : ndarray of shape (n, r)
+        The slow eigenvectors.
+    Lg : ndarray of shape (n, r)
+        Chow's grouping matrix ``V V1^-1`` (columns in the order of ``clusters``).
+    within_spread : float
+        Largest distance of a row of ``V`` from its group's mean row.
+    between_spread : float
+        Smallest distance between two groups' mean rows.
+    coherency : float
+        ``within_spread / between_spread``: 0 for exactly coherent groups (decoupled clusters), about eps for a
+        clustered network, 1 or more when the grouping is not meaningful.
+    eps_spectral : float
+        ``lambda_r / lambda_(r+1)`` of ``Lap``: the time-scale separation the grouping can exploit at best.
+    eps_coupling : float
+        The coupling-ratio eps of the grouping (``inf`` when a group is not internally connected).
+    network : ClusteredNetwork or None
+        The network with the found clusters (``None`` when a group is not internally connected).
+    """
+
+    clusters: tuple[tuple[int, ...], ...]
+    labels: np.ndarray
+    method: str
+    reference_agents: tuple[int, ...]
+    laplacian_eigenvalues: np.ndarray
+    V: np.ndarray
+    Lg: np.ndarray
+    within_spread: float
+    between_spread: float
+    coherency: float
+    eps_spectral: float
+    eps_coupling: float
+    network: ClusteredNetwork | None
+
+    def same_partition(self, clusters: Any) -> bool:
+        """Whether ``clusters`` (lists of agents, any order) is the same partition as the one found."""
+        return {frozenset(int(i) for i in c) for c in clusters} == {frozenset(c) for c in self.clusters}
+
+
+def _complete_pivoting_rows(V: np.ndarray) -> np.ndarray:
+    """Rows picked by Gaussian elimination with complete pivoting on ``V`` (n x r): Chow's reference agents."""
+    W = np.array(V, dtype=float)
+    n, r = W.shape
+    free_rows = np.ones(n, dtype=bool)
+    free_cols = np.ones(r, dtype=bool)
+    refs = []
+    for _ in range(r):
+        sub = np.abs(W) * free_rows[:, None] * free_cols[None, :]
+        i, j = np.unravel_index(int(np.argmax(sub)), sub.shape)
+        if sub[i, j] == 0:
+            raise ModelError("the slow eigenvectors are rank deficient; cannot pick reference agents")
+        refs.append(int(i))
+        # Eliminate column j with pivot row i (rank-one update), as in LU with complete pivoting.
+        W -= np.outer(W[:, j] / W[i, j], W[i, :])
+        free_rows[i] = False
+        free_cols[j] = False
+    return np.asarray(refs)
+
+
+def _kmeans(X: np.ndarray, labels: np.ndarray, r: int, max_iter: int = 100) -> np.ndarray:
+    """Lloyd iterations from a given labelling (deterministic; an emptied group keeps its old centre)."""
+    centres = np.vstack([X[labels == a].mean(axis=0) for a in range(r)])
+    for _ in range(max_iter):
+        d = ((X[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+        new = np.argmin(d, axis=1)
+        if np.array_equal(new, labels):
+            break
+        labels = new
+        for a in range(r):
+            if np.any(labels == a):
+                centres[a] = X[labels == a].mean(axis=0)
+    return labels
+
+
+def _as_laplacian(graph: Any) -> tuple[sp.csr_array, ClusteredNetwork | None]:
+    if isinstance(graph, ClusteredNetwork):
+        return graph.Lap, graph
+    Lap = sp.csr_array(graph, dtype=float) if sp.issparse(graph) else sp.csr_array(np.asarray(graph, dtype=float))
+    if Lap.ndim != 2 or Lap.shape[0] != Lap.shape[1]:
+        raise DimensionError(f"Lap must be a square n x n Laplacian; found shape {Lap.shape}")
+    if not np.all(np.isfinite(Lap.data)):
+        raise ModelError("Lap has a non-finite entry (NaN or inf)")
+    scale = max(1.0, float(np.abs(Lap.data).max(initial=0.0)))
+    asym = abs(Lap - Lap.T)
+    if asym.nnz and asym.max() > 1e-10 * scale:
+        raise ModelError("Lap must be symmetric (an undirected network)")
+    off = sp.triu(Lap, k=1).tocoo()
+    if np.any(off.data > 1e-12 * scale):
+        k = int(np.argmax(off.data))
+        raise ModelError(
+            f"Lap[{off.row[k]}, {off.col[k]}] = {off.data[k]:g} > 0: not a Laplacian with positive weights "
+            "(off-diagonal entries are minus the coupling weights)"
+        )
+    rowsum = np.abs(np.asarray(Lap.sum(axis=1)).ravel())
+    if rowsum.max(initial=0.0) > 1e-9 * scale:
+        raise ModelError(
+            f"Lap must have zero row sums (Lap 1 = 0); row {int(np.argmax(rowsum))} sums to "
+            f"{float(np.asarray(Lap.sum(axis=1)).ravel()[np.argmax(rowsum)]):g}"
+        )
+    return Lap, None
+
+
+def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyResult:
+    """Group the agents of a consensus network into ``r`` slow-coherent clusters.
+
+    Parameters
+    ----------
+    graph : ClusteredNetwork, or sparse or dense array of shape (n, n)
+        A network (its given clusters are ignored; only ``Lap`` is used) or a weighted Laplacian.
+    r : int
+        Number of clusters, ``1 <= r <= n``.
+    method : {"chow", "kmeans"}
+        Chow's Gaussian-elimination grouping, or k-means on the rows of the slow eigenvectors started from it.
+
+    Returns
+    -------
+    CoherencyResult
+
+    Examples
+    --------
+    >>> net = ClusteredNetwork.random([4, 5, 6], seed=3, shuffle=True)
+    >>> res = identify_clusters(net, 3)
+    >>> res.same_partition(net.clusters), res.coherency < 0.1
+    (True, True)
+    """
+    if method not in ("chow", "kmeans"):
+        raise ModelError(f"unknown coherency method {method!r}; expected 'chow' or 'kmeans'")
+    Lap, net = _as_laplacian(graph)
+    n = Lap.shape[0]
+    if isinstance(r, bool) or not isinstance(r, int | np.integer) or not 1 <= r <= n:
+        raise ModelError(f"r must be an integer between 1 and the number of agents {n}; found {r!r}")
+    r = int(r)
+    lam, V = smallest_laplacian_eigenpairs(Lap, min(r + 1, n))
+    V = V[:, :r]
+    refs = _complete_pivoting_rows(V)
+    Lg = V @ np.linalg.inv(V[refs])
+    labels = np.argmax(Lg, axis=1)
+    if method == "kmeans":
+        labels = _kmeans(V, labels, r)
+    used = np.unique(labels)
+    if used.size < r:
+        raise ModelError(f"the grouping left {r - used.size} of {r} groups empty: r = {r} is too many clusters")
+    # Canonical order: groups by their smallest agent; Lg columns and references follow.
+    first = np.array([np.flatnonzero(labels == a)[0] for a in range(r)])
+    order = np.argsort(first)
+    relabel = np.empty(r, dtype=np.int64)
+    relabel[order] = np.arange(r)
+    labels = relabel[labels]
+    clusters = tuple(tuple(int(i) for i in np.flatnonzero(labels == a)) for a in range(r))
+    refs_sorted = tuple(int(refs[k]) for k in order)
+    Lg = Lg[:, order]
+    centres = np.vstack([V[labels == a].mean(axis=0) for a in range(r)])
+    within = float(max(np.linalg.norm(V[labels == a] - centres[a], axis=1).max() for a in range(r)))
+    if r > 1:
+        d = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
+        between = float(d[~np.eye(r, dtype=bool)].min())
+    else:
+        between = float("inf")
+    eps_spectral = float(abs(lam[r - 1]) / abs(lam[r])) if r < n else float("nan")
+    found = _network_with(Lap, clusters, net)
+    eps_coupling = float("inf") if found is None else _safe_eps(found)
+    return CoherencyResult(
+        clusters=clusters,
+        labels=labels,
+        method=method,
+        reference_agents=refs_sorted,
+        laplacian_eigenvalues=lam,
+        V=V,
+        Lg=Lg,
+        within_spread=within,
+        between_spread=between,
+        coherency=within / between if between > 0 else float("inf"),
+        eps_spectral=eps_spectral,
+        eps_coupling=eps_coupling,
+        network=found,
+    )
+
+
+def _network_with(Lap: sp.csr_array, clusters: tuple, net: ClusteredNetwork | None) -> ClusteredNetwork | None:
+    """The network re-clustered (``None`` if a group is not internally connected)."""
+    if net is not None:
+        edges, F, B = net.edges, net.F, net.B
+    else:
+        off = sp.triu(Lap, k=1).tocoo()
+        keep = off.data < 0
+        edges = np.column_stack([off.row[keep], off.col[keep], -off.data[keep]])
+        F, B = np.zeros((1, 1)), None
+    try:
+        return ClusteredNetwork(clusters=[list(c) for c in clusters], edges=edges, F=F, B=B)
+    except AssumptionError:
+        return None
+
+
+def _safe_eps(net: ClusteredNetwork) -> float:
+    try:
+        return float(net.eps_coupling)
+    except ModelError:
+        return float("nan")

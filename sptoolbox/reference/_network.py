@@ -1,0 +1,537 @@
+"""Model-based references for clustered networks (paper Sections 5-6, THEORY §5).
+
+- Centralized: the aggregate slow model ``(As, Bs)`` of the cluster averages ``y = T x`` under ``u = M u_tilde``
+  (residualization of the SP form of ``(A, B M)``) and its LQR gain ``Kbar`` (r s x r s).
+- Decentralized: the decoupled cluster models ``y_d^alpha' = F y_d^alpha + (T B M)_(alpha alpha) u_tilde^alpha``
+  (paper Section 6.1) and their gains ``Kbar^alpha``.
+- The cost on the full network of a reduced gain ``u = -M K T x`` (centralized or block-diagonal), and the
+  closed-loop eigenvalues.
+
+Costs need a dense Lyapunov solve on n s states and are refused above :data:`COST_LIMIT` states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import ComputationError, DimensionError, ModelError
+from ..models._checks import as_matrix, as_vector, weight_matrix
+from ..models._network import DENSE_LIMIT, ClusteredNetwork, _is_scalar
+from ._lqr import LQRSolution, lqr
+
+__all__ = [
+    "COST_LIMIT",
+    "CentralReference",
+    "DecentralReference",
+    "DecentralCost",
+    "aggregate_slow_model",
+    "central_reference",
+    "decentral_reference",
+    "block_diagonal",
+    "reduced_closed_loop",
+    "closed_loop_eigenvalues",
+    "reduced_gain_cost",
+    "decentral_gain_cost",
+]
+
+#: Largest number of network states n s for which costs (a dense O((n s)^3) Lyapunov solve) are computed. Measured
+#: on a shared, loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
+COST_LIMIT = 2000
+
+# Below this many states the aggregate model comes from decompose() (the SP form itself); above, from a sparse
+# saddle-point solve that gives the same (As, Bs) without dense n s x n s matrices.
+_DECOMPOSE_STATES = 500
+
+
+@dataclass(frozen=True, eq=False)
+class CentralReference:
+    """Centralized reduced design: aggregate slow model and its LQR.
+
+    Attributes
+    ----------
+    As : ndarray of shape (r s, r s)
+        Slow model ``y' = As y + Bs u_tilde`` (eps -> 0 residualization, original time).
+    Bs : ndarray of shape (r s, r s)
+    K : ndarray of shape (r s, r s)
+        ``Kbar``: ``u_tilde = -Kbar y``, so ``u = -M Kbar T x``.
+    P : ndarray of shape (r s, r s)
+        ``Pbar``.
+    poles : ndarray of shape (r s,)
+        Eigenvalues of ``As - Bs Kbar`` (the paper's closed-loop slow poles).
+    J : float
+        ``Jbar = y0' Pbar y0``, or ``trace(Pbar)`` without ``y0``.
+    method : str
+        ``"decompose"`` (SP form) or ``"sparse"`` (saddle-point solve).
+    """
+
+    As: np.ndarray
+    Bs: np.ndarray
+    K: np.ndarray
+    P: np.ndarray
+    poles: np.ndarray
+    J: float
+    method: str
+
+
+@dataclass(frozen=True, eq=False)
+class DecentralReference:
+    """Decentralized reduced design on the decoupled clusters (paper Section 6.1, Section 7.2).
+
+    Attributes
+    ----------
+    A, B : tuple of r ndarrays of shape (s, s)
+        ``F`` and ``(T B M)_(alpha alpha)`` of every cluster.
+    K, P : tuple of r ndarrays of shape (s, s)
+        ``Kbar^alpha``, ``Pbar^alpha``.
+    poles : tuple of r ndarrays of shape (s,)
+    J : tuple of r floats
+        ``Jbar^alpha = y0^alpha' Pbar^alpha y0^alpha`` (or ``trace(Pbar^alpha)`` without ``y0``).
+    """
+
+    A: tuple[np.ndarray, ...]
+    B: tuple[np.ndarray, ...]
+    K: tuple[np.ndarray, ...]
+    P: tuple[np.ndarray, ...]
+    poles: tuple[np.ndarray, ...]
+    J: tuple[float, ...]
+
+    @property
+    def K_block(self) -> np.ndarray:
+        """``blkdiag(Kbar^1, ..., Kbar^r)``, shape (r s, r s)."""
+        return block_diagonal(self.K)
+
+
+@dataclass(frozen=True, eq=False)
+class DecentralCost:
+    """Cost of a block-diagonal reduced gain on the full network.
+
+    Attributes
+    ----------
+    J : float
+        Total ``sum_alpha J^alpha`` (``inf`` if the closed loop is unstable).
+    J_cluster : tuple of r floats
+        ``J^alpha = int y^alpha' Q^alpha y^alpha + u_tilde^alpha' R^alpha u_tilde^alpha dt``.
+    stable : bool
+        Whether the full closed loop is Hurwitz.
+    """
+
+    J: float
+    J_cluster: tuple[float, ...]
+    stable: bool
+
+
+# ------------------------------------------------------------------------------------------------------------
+# helpers
+
+
+def block_diagonal(blocks: Sequence[Any]) -> np.ndarray:
+    """``blkdiag(K^1, ..., K^r)`` of square per-cluster blocks (scalars allowed), shape (sum, sum)."""
+    mats = [np.atleast_2d(np.asarray(b, dtype=float)) for b in blocks]
+    return sla.block_diag(*mats) if mats else np.zeros((0, 0))
+
+
+def _reduced_gain(network: ClusteredNetwork, K: Any, name: str = "K") -> np.ndarray:
+    """A reduced gain (r s, r s): a matrix, or a list of r per-cluster (s, s) blocks (scalars when s = 1)."""
+    rs = network.n_slow
+    # A list whose items are scalars or matrices is a list of blocks; a nested list of rows has 1-D items.
+    if isinstance(K, list | tuple) and len(K) > 0 and all(_is_scalar(k) or np.ndim(k) == 2 for k in K):
+        return block_diagonal(_cluster_gains(network, K, name))
+    arr = as_matrix(K, name)
+    if arr.shape != (rs, rs):
+        raise DimensionError(
+            f"Incompatible dimensions of {name}; expected {(rs, rs)} (reduced inputs by cluster averages, "
+            f"r s = {rs}) but found {arr.shape}"
+        )
+    return arr
+
+
+def _cluster_gains(network: ClusteredNetwork, K_cluster: Any, name: str = "K_cluster") -> list[np.ndarray]:
+    r, s = network.n_clusters, network.state_dim
+    if _is_scalar(K_cluster) or not isinstance(K_cluster, list | tuple | np.ndarray):
+        raise ModelError(f"{name} must be a list with one gain per cluster ({r})")
+    if len(K_cluster) != r:
+        raise ModelError(f"{name} has {len(K_cluster)} entries; expected one per cluster ({r})")
+    out = []
+    for a, k in enumerate(K_cluster):
+        m = as_matrix(k, f"{name}[{a}]")
+        if m.shape != (s, s):
+            raise DimensionError(
+                f"Incompatible dimensions of {name}[{a}] (cluster {a}); expected {(s, s)} but found {m.shape}"
+            )
+        out.append(m)
+    return out
+
+
+def _cluster_weights(network: ClusteredNetwork, value: Any, name: str, *, definite: bool) -> list[np.ndarray]:
+    r, s = network.n_clusters, network.state_dim
+    if _is_scalar(value):
+        return [weight_matrix(value, s, f"{name}[{a}]", definite=definite) for a in range(r)]
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape == (s, s) and r != s:
+        # One s x s matrix for every cluster.
+        return [weight_matrix(value, s, f"{name}[{a}]", definite=definite) for a in range(r)]
+    if not isinstance(value, list | tuple | np.ndarray):
+        raise ModelError(f"{name} must be a number or a list with one weight per cluster ({r}); found {value!r}")
+    if len(value) != r:
+        raise ModelError(f"{name} has {len(value)} entries; expected one per cluster ({r})")
+    return [weight_matrix(v, s, f"{name}[{a}] (cluster {a})", definite=definite) for a, v in enumerate(value)]
+
+
+def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarray:
+    ns = network.n_states
+    if x0 is not None and S0 is not None:
+        raise DimensionError("give x0 or S0, not both")
+    if x0 is not None:
+        x0 = as_vector(x0, "x0")
+        if x0.shape != (ns,):
+            raise DimensionError(f"Incompatible dimensions of x0; expected ({ns},) but found {x0.shape}")
+        return np.outer(x0, x0)
+    if S0 is not None:
+        S0 = as_matrix(S0, "S0")
+        if S0.shape != (ns, ns):
+            raise DimensionError(f"Incompatible dimensions of S0; expected {(ns, ns)} but found {S0.shape}")
+        return S0
+    return np.eye(ns)
+
+
+def _require_cost_size(network: ClusteredNetwork, what: str) -> None:
+    if network.n_states > COST_LIMIT:
+        raise ModelError(
+            f"{what} needs a dense Lyapunov equation on {network.n_states} states; refused above COST_LIMIT = "
+            f"{COST_LIMIT} states (evaluate the reduced design on the aggregate model, or simulate)"
+        )
+
+
+# ------------------------------------------------------------------------------------------------------------
+# references
+
+
+def aggregate_slow_model(network: ClusteredNetwork, *, method: str = "auto") -> tuple[np.ndarray, np.ndarray, str]:
+    """The aggregate slow model ``(As, Bs)`` of ``y = T x`` under ``u = M u_tilde``.
+
+    ``As = A11 - A12 A22^-1 A21``, ``Bs = B1 - A12 A22^-1 B2`` of the SP form of ``(A, B M)`` (original time).
+    The ``"sparse"`` method gets the same matrices without the SP form: on the quasi-steady manifold
+    ``G (A x + B u) = 0``, i.e. ``A x + B u = M c`` with ``x = M y + w``, ``T w = 0``, and then ``y' = c``; so one
+    sparse LU of the saddle-point matrix ``[[A, -M], [T, 0]]`` gives ``As`` (right-hand side ``-A M``) and ``Bs``
+    (``-B M``). The result is unique because ``G U = 0`` fixes the row space of ``G``.
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    method : {"auto", "decompose", "sparse"}
+        ``"auto"``: ``decompose`` up to 500 states, ``sparse`` above.
+
+    Returns
+    -------
+    As : ndarray of shape (r s, r s)
+    Bs : ndarray of shape (r s, r s)
+    method : str
+        The method used.
+    """
+    if method not in ("auto", "decompose", "sparse"):
+        raise ModelError(f"unknown method {method!r}; expected 'auto', 'decompose' or 'sparse'")
+    if method == "auto":
+        method = "decompose" if network.n_states <= _DECOMPOSE_STATES else "sparse"
+    if method == "decompose":
+        slow = network.to_sp(projected=True).system.slow()
+        return slow.A, slow.B, method
+    ns, rs = network.n_states, network.n_slow
+    M = sp.csr_array(network.M)
+    T = sp.csr_array(network.T)
+    K = sp.block_array([[network.A, -M], [T, None]], format="csc")
+    rhs = np.vstack([np.hstack([-(network.A @ network.M), -(network.B @ network.M)]), np.zeros((rs, 2 * rs))])
+    try:
+        sol = spla.splu(K).solve(rhs)
+    except RuntimeError as exc:  # singular: A22 is singular
+        raise ComputationError(f"the fast subsystem is singular, so there is no slow model ({exc})") from None
+    c = sol[ns:]
+    if not np.all(np.isfinite(c)):
+        raise ComputationError("the aggregate slow model is not finite (A22 singular or ill-conditioned)")
+    return c[:, :rs], c[:, rs:], method
+
+
+def central_reference(
+    network: ClusteredNetwork, Q: Any = 1.0, R: Any = 1.0, *, y0: Any = None, method: str = "auto"
+) -> CentralReference:
+    """Ideal centralized reduced design: LQR on the aggregate slow model (paper Section 5, 7.1).
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    Q : float or array_like of shape (r s, r s)
+    R : float or array_like of shape (r s, r s)
+    y0 : array_like of shape (r s,), optional
+        For ``Jbar = y0' Pbar y0``.
+    method : {"auto", "decompose", "sparse"}
+        See :func:`aggregate_slow_model`.
+
+    Returns
+    -------
+    CentralReference
+
+    Examples
+    --------
+    >>> from sptoolbox.models._network import network25
+    >>> ref = central_reference(network25(), 10.0, 1.0)
+    >>> np.round(np.sort(ref.poles.real), 2)
+    array([-3.17, -3.17, -3.17, -3.16, -3.16])
+    """
+    rs = network.n_slow
+    Q_ = weight_matrix(Q, rs, "Q", definite=False)
+    R_ = weight_matrix(R, rs, "R", definite=True)
+    As, Bs, used = aggregate_slow_model(network, method=method)
+    y0_ = None
+    if y0 is not None:
+        y0_ = as_vector(y0, "y0")
+        if y0_.shape != (rs,):
+            raise DimensionError(f"Incompatible dimensions of y0; expected ({rs},) but found {y0_.shape}")
+    sol = lqr(As, Bs, Q_, R_, x0=y0_, name="the aggregate slow model (As, Bs)")
+    return CentralReference(As=As, Bs=Bs, K=sol.K, P=sol.P, poles=sol.poles, J=sol.J, method=used)
+
+
+def decentral_reference(
+    network: ClusteredNetwork, Q_cluster: Any = 1.0, R_cluster: Any = 1.0, *, y0: Any = None
+) -> DecentralReference:
+    """Ideal decentralized design: LQR on every decoupled cluster model (paper Section 6.1, Algorithm 3 reference).
+
+    ``y_d^alpha' = F y_d^alpha + (T B M)_(alpha alpha) u_tilde^alpha``. With ``F = 0``, ``B = I``, ``Q^alpha = 10``,
+    ``R^alpha = 1`` every ``Kbar^alpha = sqrt(10) = 3.1623`` (paper Section 7.2).
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    Q_cluster, R_cluster : float, or list of r floats or (s, s) arrays
+        ``Q^alpha``, ``R^alpha``; a scalar applies to every cluster.
+    y0 : array_like of shape (r s,), optional
+        Initial cluster averages, for ``Jbar^alpha``.
+
+    Returns
+    -------
+    DecentralReference
+
+    Examples
+    --------
+    >>> from sptoolbox.models._network import network25
+    >>> ref = decentral_reference(network25(), 10.0, 1.0)
+    >>> [round(float(k[0, 0]), 4) for k in ref.K]
+    [3.1623, 3.1623, 3.1623, 3.1623, 3.1623]
+    """
+    r, s = network.n_clusters, network.state_dim
+    Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
+    Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)
+    y0_ = None
+    if y0 is not None:
+        y0_ = as_vector(y0, "y0")
+        if y0_.shape != (r * s,):
+            raise DimensionError(f"Incompatible dimensions of y0; expected ({r * s},) but found {y0_.shape}")
+    TBM = network.T @ (network.B @ network.M)
+    A, B, K, P, poles, J = [], [], [], [], [], []
+    for a in range(r):
+        blk = slice(a * s, (a + 1) * s)
+        Ba = np.array(TBM[blk, blk])
+        sol: LQRSolution = lqr(
+            network.F,
+            Ba,
+            Qc[a],
+            Rc[a],
+            x0=None if y0_ is None else y0_[blk],
+            name=f"the decoupled model of cluster {a} (F, (T B M)_{a}{a})",
+        )
+        A.append(network.F)
+        B.append(Ba)
+        K.append(sol.K)
+        P.append(sol.P)
+        poles.append(sol.poles)
+        J.append(sol.J)
+    return DecentralReference(A=tuple(A), B=tuple(B), K=tuple(K), P=tuple(P), poles=tuple(poles), J=tuple(J))
+
+
+# ------------------------------------------------------------------------------------------------------------
+# closed loop and costs
+
+
+def reduced_closed_loop(network: ClusteredNetwork, K: Any, *, sparse: bool = False) -> Any:
+    """Closed loop ``A - B M K T`` of the reduced feedback ``u = -M K T x``.
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    K : array_like of shape (r s, r s), or list of r (s, s) blocks (block-diagonal gain)
+    sparse : bool
+        Return a ``scipy.sparse.linalg.LinearOperator`` (sparse ``A`` plus the rank-r s term, never formed) instead
+        of a dense matrix.
+
+    Returns
+    -------
+    ndarray of shape (n s, n s) or LinearOperator
+    """
+    K_ = _reduced_gain(network, K)
+    BM = network.B @ network.M  # (n s, r s)
+    left = BM @ K_  # (n s, r s)
+    T = network.T
+    if sparse:
+        A = network.A
+        ns = network.n_states
+        return spla.LinearOperator(
+            (ns, ns),
+            matvec=lambda x: A @ x - left @ (T @ x),
+            rmatvec=lambda x: A.T @ x - T.T @ (left.T @ x),
+            dtype=float,
+        )
+    if network.n_states > DENSE_LIMIT:
+        raise ModelError(
+            f"the dense closed loop has {network.n_states} states, above DENSE_LIMIT = {DENSE_LIMIT}; pass sparse=True"
+        )
+    return network.A.toarray() - left @ T
+
+
+def closed_loop_eigenvalues(network: ClusteredNetwork, K: Any, *, k: int | None = None) -> np.ndarray:
+    """Eigenvalues of ``A - B M K T``.
+
+    Dense (all n s of them) up to ``DENSE_LIMIT`` states; above, the ``k`` rightmost (default ``r s + 2``) by
+    ARPACK on the sparse closed loop.
+
+    Returns
+    -------
+    ndarray of shape (n s,) or (k,)
+        Sorted by decreasing real part.
+    """
+    if network.n_states <= DENSE_LIMIT and k is None:
+        lam = np.linalg.eigvals(reduced_closed_loop(network, K))
+    else:
+        op = reduced_closed_loop(network, K, sparse=True)
+        kk = min(network.n_slow + 2 if k is None else int(k), network.n_states - 2)
+        # A well-designed closed loop puts the r s slow modes in a tight bunch (all near -sqrt(q/r)): ARPACK needs a
+        # Krylov space wider than that bunch to converge (measured on 1,000 agents / 20 clusters: the default
+        # ncv = 2k + 1 fails, ncv = 40 ... 80 converges in about 1 s).
+        ncv = min(network.n_states - 1, max(2 * kk + 1, 2 * network.n_slow + 20))
+        try:
+            lam = spla.eigs(op, k=kk, which="LR", ncv=ncv, maxiter=2000, return_eigenvectors=False)
+        except spla.ArpackNoConvergence as exc:
+            raise ComputationError(f"ARPACK did not converge to the {kk} rightmost closed-loop eigenvalues") from exc
+    return lam[np.argsort(-lam.real, kind="stable")]
+
+
+def _quasi_triangular_eigenvalues(S: np.ndarray) -> np.ndarray:
+    """Eigenvalues of a real Schur form (1x1 and 2x2 diagonal blocks)."""
+    n = S.shape[0]
+    out = np.empty(n, dtype=complex)
+    i = 0
+    while i < n:
+        if i + 1 < n and S[i + 1, i] != 0.0:
+            out[i : i + 2] = np.linalg.eigvals(S[i : i + 2, i : i + 2])
+            i += 2
+        else:
+            out[i] = S[i, i]
+            i += 1
+    return out
+
+
+def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) -> np.ndarray | None:
+    """``T P T'`` with ``Acl P + P Acl' + S0 = 0`` (shape (r s, r s)), or ``None`` if ``Acl`` is not Hurwitz.
+
+    The cost of any reduced feedback is ``trace(W T P T')``: one Lyapunov solve serves every weight (all clusters).
+    """
+    T = network.T
+    scale = max(1.0, float(np.abs(Acl).max()))
+    if np.abs(Acl - Acl.T).max() <= 1e-12 * scale:
+        # Symmetric closed loop (e.g. F = 0, B = I, equal cluster sizes, symmetric K): eigh is several times faster.
+        lam, V = np.linalg.eigh(0.5 * (Acl + Acl.T))
+        if lam.max() >= 0:
+            return None
+        TV = T @ V
+        C = (V.T @ S0 @ V) / -(lam[:, None] + lam[None, :])
+        return TV @ C @ TV.T
+    S, Z = sla.schur(Acl, output="real")
+    if _quasi_triangular_eigenvalues(S).real.max() >= 0:
+        return None
+    C = Z.T @ S0 @ Z
+    (trsyl,) = sla.get_lapack_funcs(("trsyl",), (S, C))
+    Y, sc, info = trsyl(S, S, -C, tranb="T")
+    if info < 0:  # pragma: no cover - argument error
+        raise ComputationError(f"LAPACK trsyl failed (info = {info})")
+    Y = Y * (1.0 / sc)
+    TZ = T @ Z
+    return TZ @ Y @ TZ.T
+
+
+def reduced_gain_cost(
+    network: ClusteredNetwork, K: Any, Q: Any = 1.0, R: Any = 1.0, *, x0: Any = None, S0: Any = None
+) -> float:
+    """Cost on the full network of the reduced feedback ``u = -M K T x``.
+
+    ``J = int y' Q y + u_tilde' R u_tilde dt`` with ``y = T x``, ``u_tilde = -K y``:
+    ``J = x0' X x0`` where ``Acl' X + X Acl + T'(Q + K'RK)T = 0``, ``Acl = A - B M K T``; without ``x0`` the
+    expectation over ``x0 ~ N(0, S0)`` (default ``S0 = I``), ``trace(S0 X)``. Refused above ``COST_LIMIT`` states.
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    K : array_like of shape (r s, r s), or list of r (s, s) blocks
+    Q, R : float or array_like of shape (r s, r s)
+    x0 : array_like of shape (n s,), optional
+    S0 : array_like of shape (n s, n s), optional
+
+    Returns
+    -------
+    float
+        ``inf`` when the closed loop is not Hurwitz.
+    """
+    _require_cost_size(network, "reduced_gain_cost")
+    rs = network.n_slow
+    K_ = _reduced_gain(network, K)
+    Q_ = weight_matrix(Q, rs, "Q", definite=False)
+    R_ = weight_matrix(R, rs, "R", definite=True)
+    W0 = _initial_covariance(network, x0, S0)
+    Y = _slow_gramian(network, reduced_closed_loop(network, K_), W0)
+    if Y is None:
+        return float("inf")
+    return float(np.sum((Q_ + K_.T @ R_ @ K_) * Y))
+
+
+def decentral_gain_cost(
+    network: ClusteredNetwork,
+    K_cluster: Any,
+    Q_cluster: Any = 1.0,
+    R_cluster: Any = 1.0,
+    *,
+    x0: Any = None,
+    S0: Any = None,
+) -> DecentralCost:
+    """Cost on the full network of the block-diagonal feedback ``u^alpha = -M^alpha K^alpha y^alpha``.
+
+    ``J^alpha = int y^alpha' Q^alpha y^alpha + u_tilde^alpha' R^alpha u_tilde^alpha dt`` (paper P3), all clusters
+    under the one full closed loop; ``J = sum J^alpha``. Initial state as in :func:`reduced_gain_cost`.
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    K_cluster : list of r arrays of shape (s, s) (or scalars for s = 1)
+    Q_cluster, R_cluster : float, or list of r floats or (s, s) arrays
+    x0 : array_like of shape (n s,), optional
+    S0 : array_like of shape (n s, n s), optional
+
+    Returns
+    -------
+    DecentralCost
+    """
+    _require_cost_size(network, "decentral_gain_cost")
+    r, s = network.n_clusters, network.state_dim
+    Ks = _cluster_gains(network, K_cluster)
+    Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
+    Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)
+    W0 = _initial_covariance(network, x0, S0)
+    Y = _slow_gramian(network, reduced_closed_loop(network, block_diagonal(Ks)), W0)
+    if Y is None:
+        return DecentralCost(J=float("inf"), J_cluster=tuple([float("inf")] * r), stable=False)
+    Jc = []
+    for a in range(r):
+        blk = slice(a * s, (a + 1) * s)
+        Jc.append(float(np.sum((Qc[a] + Ks[a].T @ Rc[a] @ Ks[a]) * Y[blk, blk])))
+    return DecentralCost(J=float(sum(Jc)), J_cluster=tuple(Jc), stable=True)

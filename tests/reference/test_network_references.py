@@ -1,0 +1,168 @@
+"""Network references: aggregate slow model, decoupled clusters, costs on the full network (paper Sections 5-7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from numpy.testing import assert_allclose
+
+from sptoolbox.errors import DimensionError, ModelError
+from sptoolbox.models._network import ClusteredNetwork, network25
+from sptoolbox.reference._network import (
+    COST_LIMIT,
+    aggregate_slow_model,
+    block_diagonal,
+    central_reference,
+    closed_loop_eigenvalues,
+    decentral_gain_cost,
+    decentral_reference,
+    reduced_closed_loop,
+    reduced_gain_cost,
+)
+
+PAPER = dict(rtol=0, atol=5e-5)  # the paper prints 4-5 digits
+NUMERIC = dict(rtol=1e-9, atol=1e-10)  # two computations of the same quantity
+LYAP = dict(rtol=1e-8, atol=1e-10)  # Lyapunov solutions by two different algorithms
+
+
+def direct_cost(net, K, Q, R, x0=None):
+    """Reference implementation: THEORY §2 formula with scipy's Lyapunov solver."""
+    A, BM, T = net.full().A, net.full().B @ net.M, net.T
+    Acl = A - BM @ K @ T
+    if np.linalg.eigvals(Acl).real.max() >= 0:
+        return np.inf
+    X = sla.solve_continuous_lyapunov(Acl.T, -(T.T @ (Q + K.T @ R @ K) @ T))
+    return float(x0 @ X @ x0) if x0 is not None else float(np.trace(X))
+
+
+def test_decoupled_gains_are_sqrt10_paper_section_7_2():
+    # Paper Section 7.2: F = 0, B = I, Q^alpha = 10, R^alpha = 1 give Kbar^alpha = 3.1623 for every cluster.
+    for net in (network25(), ClusteredNetwork.random([3, 8, 5, 2], seed=9, shuffle=True)):
+        ref = decentral_reference(net, 10.0, 1.0)
+        assert len(ref.K) == net.n_clusters
+        for K, B in zip(ref.K, ref.B, strict=True):
+            assert_allclose(K, [[np.sqrt(10)]], rtol=1e-12)
+            assert_allclose(K, [[3.1623]], **PAPER)
+            assert_allclose(B, [[1.0]], rtol=1e-12)  # (T B M)_(alpha alpha) = 1 with B = I
+        assert_allclose(ref.K_block, np.sqrt(10) * np.eye(net.n_clusters), rtol=1e-12)
+
+
+def test_decoupled_design_with_per_cluster_weights_and_vector_agents():
+    net = ClusteredNetwork.random([3, 4, 2], seed=1, F=[[0.0, 1.0], [-1.0, 0.0]], B=2.0 * np.eye(18))
+    Qc = [np.eye(2), 5.0, np.diag([1.0, 3.0])]
+    ref = decentral_reference(net, Qc, 1.0, y0=np.ones(6))
+    for a in range(3):
+        assert_allclose(ref.B[a], 2.0 * np.eye(2), rtol=1e-12)  # T B M block = 2 I
+        Q = np.eye(2) * Qc[a] if np.ndim(Qc[a]) == 0 else Qc[a]
+        P = sla.solve_continuous_are(net.F, ref.B[a], Q, np.eye(2))
+        assert_allclose(ref.P[a], P, **LYAP)
+        assert_allclose(ref.J[a], np.ones(2) @ P @ np.ones(2), **LYAP)
+    with pytest.raises(ModelError, match=r"Q_cluster has 2 entries; expected one per cluster \(3\)"):
+        decentral_reference(net, [1.0, 1.0], 1.0)
+    with pytest.raises(DimensionError, match=r"R_cluster\[2\] \(cluster 2\); expected \(2, 2\) but found \(1, 1\)"):
+        decentral_reference(net, 1.0, [1.0, 1.0, [[1.0]]])
+
+
+def test_central_reference_network25_paper_section_7_1():
+    # Paper Section 7.1: with Q = 10 I5 the closed-loop slow poles are -3.14, -3.18, -3.17, -3.15, -3.16.
+    net = network25()
+    ref = central_reference(net, 10.0, 1.0)
+    assert ref.method == "decompose" and ref.K.shape == (5, 5)
+    assert_allclose(ref.Bs, np.eye(5), atol=1e-12)  # B = I: the reduced input does not reach the fast states
+    assert_allclose(np.sort(ref.poles.real), [-3.18, -3.17, -3.16, -3.15, -3.14], atol=0.03)
+    # The aggregate model keeps the network's slow eigenvalues up to O(eps^2).
+    assert_allclose(np.sort(np.linalg.eigvals(ref.As).real)[::-1], net.slow_eigenvalues(), atol=2e-3)
+
+
+@pytest.mark.parametrize(
+    "net",
+    [
+        network25(),
+        ClusteredNetwork.random([4, 7, 3, 6], seed=2, shuffle=True, F=[[0.0, 1.0], [-1.0, 0.0]]),
+        ClusteredNetwork.random([30, 50, 40, 20, 60], seed=3, shuffle=True),
+    ],
+)
+def test_sparse_saddle_point_equals_sp_residualization(net):
+    As_d, Bs_d, m1 = aggregate_slow_model(net, method="decompose")
+    As_s, Bs_s, m2 = aggregate_slow_model(net, method="sparse")
+    assert (m1, m2) == ("decompose", "sparse")
+    assert_allclose(As_s, As_d, rtol=1e-8, atol=1e-10)
+    assert_allclose(Bs_s, Bs_d, rtol=1e-8, atol=1e-10)
+
+
+def test_central_reference_on_1000_agents_is_sparse():
+    net = ClusteredNetwork.random([50] * 20, seed=4, shuffle=True)
+    ref = central_reference(net, 10.0, 1.0)
+    assert ref.method == "sparse" and ref.K.shape == (20, 20)
+    assert np.all(ref.poles.real < 0)
+    # Its closed loop on the full network, by ARPACK: the rightmost eigenvalues are stable.
+    lam = closed_loop_eigenvalues(net, ref.K, k=6)
+    assert lam.shape == (6,) and lam.real.max() < 0
+
+
+@pytest.mark.parametrize("x0_seed", [None, 0])
+def test_costs_match_a_direct_lyapunov_solve(x0_seed):
+    # network25 with a decentralized gain: symmetric closed loop (eigh path); unequal clusters: Schur path.
+    for net in (network25(), ClusteredNetwork.random([2, 5, 3], seed=5, shuffle=True)):
+        x0 = None if x0_seed is None else np.random.default_rng(x0_seed).normal(size=net.n_states)
+        r = net.n_clusters
+        Q, R = 10.0 * np.eye(r), np.diag(np.linspace(1.0, 2.0, r))
+        for K in (central_reference(net, Q, R).K, decentral_reference(net, 10.0, 1.0).K_block):
+            assert_allclose(reduced_gain_cost(net, K, Q, R, x0=x0), direct_cost(net, K, Q, R, x0), **LYAP)
+        # Decentralized: per-cluster costs J^alpha add up to the cost of the block-diagonal weights.
+        Kc = [np.array([[2.0 + a]]) for a in range(r)]
+        Qc, Rc = [float(1 + a) for a in range(r)], [0.5] * r
+        dc = decentral_gain_cost(net, Kc, Qc, Rc, x0=x0)
+        assert dc.stable and len(dc.J_cluster) == r
+        assert_allclose(sum(dc.J_cluster), dc.J, **NUMERIC)
+        whole = direct_cost(net, block_diagonal(Kc), np.diag(Qc), np.diag(Rc), x0)
+        assert_allclose(dc.J, whole, **LYAP)
+        for a in range(r):
+            Qa = np.zeros((r, r))
+            Qa[a, a] = Qc[a]
+            Ra = np.zeros((r, r))
+            Ra[a, a] = Rc[a]
+            # J^alpha alone: weights only on cluster alpha's average and input
+            A, BM, T = net.full().A, net.M, net.T
+            Acl = A - BM @ block_diagonal(Kc) @ T
+            W = T.T @ (Qa + block_diagonal(Kc).T @ Ra @ block_diagonal(Kc)) @ T
+            X = sla.solve_continuous_lyapunov(Acl.T, -W)
+            expect = np.trace(X) if x0 is None else x0 @ X @ x0
+            assert_allclose(dc.J_cluster[a], expect, **LYAP)
+
+
+def test_unstable_gain_costs_inf():
+    net = network25()
+    assert reduced_gain_cost(net, -0.1 * np.eye(5), 1.0, 1.0) == np.inf
+    dc = decentral_gain_cost(net, [-0.1] * 5, 1.0, 1.0)
+    assert dc.J == np.inf and not dc.stable
+    assert closed_loop_eigenvalues(net, -0.1 * np.eye(5))[0].real > 0
+
+
+def test_closed_loop_forms_agree():
+    net = ClusteredNetwork.random([10, 12, 8], seed=7, shuffle=True)
+    K = central_reference(net, 10.0, 1.0).K
+    dense = reduced_closed_loop(net, K)
+    op = reduced_closed_loop(net, K, sparse=True)
+    x = np.random.default_rng(1).normal(size=net.n_states)
+    assert_allclose(op @ x, dense @ x, **NUMERIC)
+    assert_allclose(dense, net.full().A - net.M @ K @ net.T, **NUMERIC)
+    lam = closed_loop_eigenvalues(net, K)
+    assert lam.shape == (30,) and np.all(np.diff(lam.real) <= 1e-12)
+    assert_allclose(closed_loop_eigenvalues(net, K, k=4), lam[:4], rtol=1e-7)
+
+
+def test_bad_gains_and_size_limit():
+    net = network25()
+    with pytest.raises(DimensionError, match=r"Incompatible dimensions of K; expected \(5, 5\) .* found \(4, 4\)"):
+        reduced_gain_cost(net, np.eye(4))
+    with pytest.raises(ModelError, match=r"K_cluster has 4 entries; expected one per cluster \(5\)"):
+        decentral_gain_cost(net, [1.0] * 4)
+    with pytest.raises(DimensionError, match=r"K_cluster\[3\] \(cluster 3\); expected \(1, 1\) but found \(2, 2\)"):
+        decentral_gain_cost(net, [1.0, 1.0, 1.0, np.eye(2), 1.0])
+    with pytest.raises(DimensionError, match=r"x0; expected \(25,\)"):
+        reduced_gain_cost(net, np.eye(5), x0=np.ones(5))
+    big = ClusteredNetwork.random([COST_LIMIT // 10 + 1] * 10, seed=1)
+    with pytest.raises(ModelError, match=r"refused above COST_LIMIT = 2000 states"):
+        reduced_gain_cost(big, np.eye(10))
