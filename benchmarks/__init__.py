@@ -1,0 +1,47 @@
+"""The sptoolbox benchmark suite: timed simulate / learn / certify phases against the issue targets.
+
+Run it with ``sptoolbox bench`` (from a source checkout) or ``python -m benchmarks``. A case is one function
+decorated with :func:`case` in a module imported below; its targets are a table in ``targets.toml``.
+See docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+from . import baseline as baseline  # noqa: F401  (registers the paper-style baseline case)
+from . import chow_kokotovic as chow_kokotovic  # noqa: F401  (registers the Section 7.1 cases)
+from . import networks as networks  # noqa: F401  (registers the network cases)
+from ._harness import (
+    CASES,
+    DEFAULT_REPEATS,
+    PEAK_MB_METHOD,
+    QUICK_REPEATS,
+    RESULT_KEYS,
+    TARGETS_FILE,
+    Case,
+    Problem,
+    TargetsError,
+    case,
+    default_order,
+    evaluate_targets,
+    load_targets,
+    run_case,
+    run_suite,
+)
+
+__all__ = [
+    "CASES",
+    "DEFAULT_REPEATS",
+    "PEAK_MB_METHOD",
+    "QUICK_REPEATS",
+    "RESULT_KEYS",
+    "TARGETS_FILE",
+    "Case",
+    "Problem",
+    "TargetsError",
+    "case",
+    "default_order",
+    "evaluate_targets",
+    "load_targets",
+    "run_case",
+    "run_suite",
+]
