@@ -75,8 +75,8 @@ def register(sub: Any) -> None:
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
                    help="seconds of initial data the learner drops (default: 10 slowest fast time constants "
                    "when simulating, 0 with --data)")
-    p.add_argument("--tol", type=_positive_float, default=1e-8, help="stopping rule ||P_k - P_(k-1)|| < TOL "
-                   "(default 1e-8)")
+    p.add_argument("--tol", type=_positive_float, default=1e-8,
+                   help="relative stopping rule ||P_k - P_(k-1)|| < TOL max(1, ||P_k||) (default 1e-8)")
     p.add_argument("--max-iter", type=_positive_int, default=50, metavar="N",
                    help="maximum Kleinman iterations (default 50); not converging is a failure (exit 1)")
     p.add_argument("--data", metavar="FILE", help="learn from recorded data (.csv or .npz) instead of simulating")

@@ -57,7 +57,7 @@ class OffPolicyADP:
         is only valid when the plant seen through the signal is itself stable. It need not be the behaviour
         policy that generated the data (the iteration is off-policy).
     tol : float, default 1e-8
-        Stop when ``||P_k - P_(k-1)||_F < tol`` or ``||K_(k+1) - K_k||_F < tol``.
+        Stop when ``||P_k - P_(k-1)||_F < tol max(1, ||P_k||_F)`` (or the same for ``K``): a relative rule.
     max_iter : int, default 50
         Maximum number of Kleinman iterations.
     discard : float, default 0.0

@@ -227,19 +227,54 @@ def _gram(Z: np.ndarray) -> np.ndarray:
 _GRAM_COND_MAX = 1e6
 
 
+def _gram_condition(gram: np.ndarray) -> float | None:
+    """2-norm condition of M from its Gram matrix M'M, or None when the Gram cannot decide.
+
+    After unit-diagonal scaling, a Cholesky factorization proves full rank; the extreme eigenvalues then come
+    from Lanczos (the largest directly, the smallest by inverse iteration through the factor), which is cheaper
+    than all eigenvalues. Beyond :data:`_GRAM_COND_MAX` (or if Lanczos does not converge) None is returned and
+    the SVD of the data decides.
+    """
+    import scipy.linalg
+    import scipy.sparse.linalg as spla
+
+    d = np.sqrt(np.diag(gram))
+    if not np.all(d > 0):
+        return None
+    Gn = gram / np.outer(d, d)
+    try:
+        factor = scipy.linalg.cho_factor(Gn, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    if Gn.shape[0] <= 64:  # small: all eigenvalues are cheaper than Lanczos' overhead
+        lam = np.linalg.eigvalsh(Gn)
+        lo, hi = float(lam[0]), float(lam[-1])
+    else:
+        inverse = spla.LinearOperator(
+            Gn.shape, matvec=lambda v: scipy.linalg.cho_solve(factor, v, check_finite=False), dtype=float
+        )
+        try:
+            hi = float(spla.eigsh(Gn, k=1, which="LA", return_eigenvectors=False, tol=1e-10)[0])
+            lo = 1.0 / float(spla.eigsh(inverse, k=1, which="LA", return_eigenvectors=False, tol=1e-10)[0])
+        except spla.ArpackNoConvergence:
+            lam = np.linalg.eigvalsh(Gn)
+            lo, hi = float(lam[0]), float(lam[-1])
+    if not (lo > 0 and hi / lo < _GRAM_COND_MAX**2):
+        return None
+    return float(np.sqrt(hi / lo))
+
+
 def _numerical_rank(M: np.ndarray, gram: np.ndarray | None = None) -> tuple[int, float]:
     """Rank and condition number of M after scaling every column to unit norm.
 
     Column scaling makes the rank decision independent of the units of y and u (numpy's default relative
     threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data are decided from the
-    eigenvalues of the (normalized) Gram matrix ``M'M`` when it is given, which is cheaper than an SVD of ``M``.
+    (normalized) Gram matrix ``M'M`` when it is given (:func:`_gram_condition`), cheaper than an SVD of ``M``.
     """
     if gram is not None and M.shape[0] >= M.shape[1]:
-        d = np.sqrt(np.diag(gram))
-        if np.all(d > 0):
-            lam = np.linalg.eigvalsh(gram / np.outer(d, d))
-            if lam[0] > 0 and lam[-1] / lam[0] < _GRAM_COND_MAX**2:
-                return M.shape[1], float(np.sqrt(lam[-1] / lam[0]))
+        cond = _gram_condition(gram)
+        if cond is not None:
+            return M.shape[1], cond
     norms = np.linalg.norm(M, axis=0)
     Mn = M / np.where(norms > 0, norms, 1.0)
     s = np.linalg.svd(Mn, compute_uv=False)

@@ -137,6 +137,17 @@ def _coupling_adjoint(M: np.ndarray, V: np.ndarray, iu: np.ndarray, ju: np.ndarr
     return MW.transpose(0, 2, 1).reshape(p, r * m).T
 
 
+def _times_kron_R(X: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``X (I_r ⊗ R)`` for ``X`` of shape (p, r m), without forming the Kronecker product.
+
+    Column ``a m + j`` of the input block pairs ``y_a`` with input ``j`` (the order of ``y ⊗ u``), which is also
+    the index of ``(R K)_(j a)`` in the column-major ``vec(R K) = (I_r ⊗ R) vec K``.
+    """
+    p, rm = X.shape
+    m = R.shape[0]
+    return (X.reshape(p, rm // m, m) @ R).reshape(p, rm)
+
+
 def _check_weights(Q: np.ndarray, R: np.ndarray, K0: np.ndarray, r: int, m: int) -> None:
     for name, mat, shape in (("Q", Q, (r, r)), ("R", R, (m, m)), ("K0", K0, (m, r))):
         if mat.shape != shape:
@@ -174,8 +185,9 @@ def kleinman_offpolicy(
     K0 : ndarray of shape (m, r)
         Initial gain; must stabilize the plant that produced the data (Kleinman's requirement).
     tol : float, default 1e-8
-        Stop when ``||P_k - P_(k-1)||_F < tol`` or ``||K_(k+1) - K_k||_F < tol`` (a gain that no longer changes
-        reproduces the same ``P`` at the next step).
+        Relative stopping rule: stop when ``||P_k - P_(k-1)||_F < tol max(1, ||P_k||_F)`` or
+        ``||K_(k+1) - K_k||_F < tol max(1, ||K_(k+1)||_F)`` (a gain that no longer changes reproduces the same
+        ``P`` at the next step). Relative, because round-off in ``P_k`` scales with ``||P_k||``.
     max_iter : int, default 50
         Maximum number of iterations.
     raise_on_max_iter : bool, default True
@@ -216,13 +228,12 @@ def kleinman_offpolicy(
     # the number of intervals. Ill-conditioned iterations fall back to a QR least-squares solve.
     G = data.gram
     sl_D, sl_S, sl_U = slice(0, s), slice(s, 2 * s), slice(2 * s, 2 * s + rm)
-    E = np.kron(np.eye(r), R)  # vec(R K) = (I_r ⊗ R) vec K
     G_DD = G[sl_D, sl_D] * np.outer(c_off, c_off)
     G_DS = G[sl_D, sl_S] * c_off[:, None]
-    G_DE = (G[sl_D, sl_U] @ E) * c_off[:, None]
+    G_DE = _times_kron_R(G[sl_D, sl_U], R) * c_off[:, None]
     G_SS = G[sl_S, sl_S]
-    G_SE = G[sl_S, sl_U] @ E
-    G_EE = E.T @ G[sl_U, sl_U] @ E
+    G_SE = _times_kron_R(G[sl_S, sl_U], R)
+    G_EE = _times_kron_R(_times_kron_R(G[sl_U, sl_U], R).T, R)  # (I ⊗ R)' G_UU (I ⊗ R), R symmetric
     system_shape = (unknowns, unknowns)
     fallback: dict[str, np.ndarray] = {}
 
@@ -248,9 +259,16 @@ def kleinman_offpolicy(
         theta = _solve_normal(N, rhs)
         if theta is None:
             C_K = _coupling_adjoint(KR, np.eye(s), iu, ju).T  # dense (s, rm), only on this slow path
-            theta = _solve_qr(data, fallback, C_K, E, q, c_off, k, unknowns)
-        # ||Theta theta - Phi||^2 from the Gram blocks (clipped: round-off can make it slightly negative)
-        residual = float(np.sqrt(max(theta @ N @ theta - 2.0 * theta @ rhs + phi2, 0.0)))
+            theta = _solve_qr(data, fallback, C_K, np.kron(np.eye(r), R), q, c_off, k, unknowns)
+        # The residual from the data themselves (three matrix-vector products): through the Gram blocks it
+        # would cancel to round-off exactly when it is small, which is when it is worth reporting.
+        X = theta[s:].reshape((m, r), order="F")
+        res_vec = (
+            data.delta_sym @ (c_off * theta[:s])
+            + data.I_sym @ (q - 2.0 * _sym_coefficients(KR @ X, iu, ju))
+            - 2.0 * data.I_yu @ (R @ X).ravel(order="F")
+        )
+        residual = float(np.linalg.norm(res_vec))
         b_norm = float(np.sqrt(max(phi2, 0.0)))
 
         P = np.zeros((r, r))
@@ -295,7 +313,8 @@ def kleinman_offpolicy(
             )
 
         K = K_next
-        if (P_prev is not None and dP < tol) or dK < tol:
+        # Relative stopping rule: ||P|| carries the units of the cost, and round-off in P_k scales with it.
+        if (P_prev is not None and dP < tol * max(1.0, P_norm)) or dK < tol * max(1.0, float(np.linalg.norm(K))):
             converged = True
             break
         P_prev = P
@@ -327,12 +346,14 @@ def _solve_normal(N: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
     d = np.sqrt(np.diag(N))
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         return None
-    Ns = N / np.outer(d, d)
+    inv_d = 1.0 / d
+    Ns = N * inv_d[:, None]
+    Ns *= inv_d[None, :]
+    anorm = float(np.linalg.norm(Ns, 1))  # before the factorization overwrites Ns
     try:
-        cf = scipy.linalg.cho_factor(Ns, lower=False, check_finite=False)
+        cf = scipy.linalg.cho_factor(Ns, lower=False, overwrite_a=True, check_finite=False)
     except np.linalg.LinAlgError:
         return None
-    anorm = float(np.abs(Ns).sum(axis=0).max())
     rcond, info = scipy.linalg.lapack.dpocon(cf[0], anorm, uplo="U")
     if info != 0 or not rcond >= _RCOND_MIN:
         return None
