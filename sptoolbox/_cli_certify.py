@@ -1,0 +1,189 @@
+"""``sptoolbox certify`` and ``sptoolbox qsize``: certificates from the command line.
+
+``register(subparsers)`` adds both commands to the main parser (``sptoolbox.cli.build_parser``). Nothing
+heavy is imported until a command runs. Exit status: 0 when a verdict was reached (stable or not),
+1 when the certificate has no verdict (solver failure, inaccurate answer), 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register", "load_gain", "certificate_dict"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``certify`` and ``qsize`` commands to an ``argparse`` subparsers object."""
+    from .cli import SYSTEM_HELP, _positive_float, _positive_int
+
+    p = sub.add_parser(
+        "certify",
+        help="certify a gain on the full eps-plant: stability, eps*, LMI eps_bar, cost bound",
+        description="Prove what a slow-state (or full-state) gain does on the full singularly perturbed "
+        "plant: a decay-rate Lyapunov LMI at the plant's eps, the exact stability bound eps* "
+        "(generalized-eigenvalue pencil), the LMI bound eps_bar for every eps in (0, eps_bar] with a "
+        "guaranteed-cost bound, Khalil's conservative bound, and the cost against Jbar and the full optimum.",
+        epilog="Exit status: 0 a verdict was reached (stable or unstable; see 'stable' in the output), "
+        "1 no verdict (solver failure or inaccurate answer), 2 bad input. JSON keys: docs/certify.md.",
+    )
+    p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
+    p.add_argument(
+        "--gain", required=True, metavar="FILE", help='the gain: JSON {"K": [[...]]} or .npz holding an array K'
+    )
+    p.add_argument("--eps", type=_positive_float, help="certify at this eps instead of the plant's")
+    p.add_argument(
+        "--gain-kind",
+        choices=("auto", "slow", "full"),
+        default="auto",
+        help="slow-state gain u = -K y, or full-state gain (default: decided by the shape of K)",
+    )
+    p.add_argument("--no-lmi", action="store_true", help="skip the LMIs: Lyapunov equation and eigenvalues only")
+    p.add_argument("--time-limit", type=_positive_float, default=120.0, help="seconds for all LMI solves (default 120)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    p.set_defaults(func=_cmd_certify)
+
+    q = sub.add_parser(
+        "qsize",
+        help="size Q = q Q0 so every Kleinman iterate stays stabilizing on the full plant (Theorem 3)",
+        description="For Q = q Q0 (Q0 = the design Q), find the range of q for which the Kleinman iterates "
+        "stay stabilizing on the full plant: the lower end from the learning-error condition "
+        "lambda_min(Q) > lambda_max(R) ||dK||^2, the upper end from eps* of the iterates.",
+    )
+    q.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
+    q.add_argument("--eps", type=_positive_float, help="override the plant's eps")
+    q.add_argument("--q-min", type=_positive_float, default=1e-2, help="smallest q tried (default 0.01)")
+    q.add_argument("--q-max", type=_positive_float, default=1e4, help="largest q tried (default 1e4)")
+    q.add_argument("--points", type=_positive_int, default=25, help="grid points, geometric (default 25)")
+    q.add_argument(
+        "--learning-error",
+        default="exact-slow",
+        metavar="MODEL",
+        help="'exact-slow' (gap between Kleinman steps on the exact and the reduced slow model) or a "
+        "number: an assumed bound on ||dK_k||",
+    )
+    q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    q.set_defaults(func=_cmd_qsize)
+
+
+def load_gain(path: str) -> Any:
+    """Read a gain from JSON (``{"K": [[...]]}``) or ``.npz`` (array ``K``).
+
+    Returns
+    -------
+    ndarray of shape (m, cols)
+
+    Raises
+    ------
+    ModelFileError
+        Missing or unreadable file, unknown extension, no ``K``, or a ``K`` that is not a numeric matrix.
+    """
+    import numpy as np
+
+    from .errors import ModelFileError
+
+    p = Path(path)
+    if not p.exists():
+        raise ModelFileError(f"{path}: no such gain file")
+    if p.is_dir():
+        raise ModelFileError(f"{path}: is a directory; expected a .json or .npz gain file")
+    suffix = p.suffix.lower()
+    if suffix == ".json":
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ModelFileError(f"{path}: cannot read the file ({exc})") from None
+        except json.JSONDecodeError as exc:
+            raise ModelFileError(
+                f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
+            ) from None
+        if not isinstance(data, dict) or "K" not in data:
+            raise ModelFileError(f'{path}: expected a JSON object with key "K", e.g. {{"K": [[1.0, 2.0]]}}')
+        raw = data["K"]
+    elif suffix == ".npz":
+        try:
+            with np.load(p, allow_pickle=False) as npz:
+                if "K" not in npz.files:
+                    raise ModelFileError(f"{path}: the .npz file has no array 'K' (arrays: {sorted(npz.files)})")
+                raw = np.array(npz["K"])
+        except (OSError, ValueError) as exc:
+            raise ModelFileError(f"{path}: cannot read the .npz file ({exc})") from None
+    else:
+        raise ModelFileError(f"{path}: unknown gain-file extension {suffix!r}; expected .json or .npz")
+    try:
+        K = np.array(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelFileError(f"{path}: K must be a numeric matrix") from None
+    if K.ndim == 1:
+        K = K.reshape(1, -1)
+    if K.ndim != 2 or K.size == 0:
+        raise ModelFileError(f"{path}: K must be a non-empty matrix; found shape {K.shape}")
+    if not np.all(np.isfinite(K)):
+        raise ModelFileError(f"{path}: K has a non-finite entry")
+    return K
+
+
+def _gain_on_sp_coordinates(plant: Any, K: Any, kind: str) -> tuple[Any, str | None]:
+    """A full-state gain for an LTI plant is read in its original coordinates x, as `reference` prints it."""
+    import numpy as np
+
+    s = plant.system
+    is_full = kind == "full" or (kind == "auto" and K.shape[1] == s.n_states)
+    if plant.decomposition is None or not is_full:
+        return K, None
+    return K @ np.linalg.inv(plant.transform), "the full-state gain was read in the plant's coordinates x"
+
+
+def certificate_dict(plant: Any, K: Any, *, eps: float | None = None, **kwargs: Any) -> dict[str, Any]:
+    """``certify(plant, K).to_dict()``: what ``learn ... --certify`` attaches under ``certificate``."""
+    from .certify import certify
+
+    return certify(plant, K, eps=eps, **kwargs).to_dict()
+
+
+def _cmd_certify(args: argparse.Namespace) -> int:
+    from .certify import certify
+    from .cli import EXIT_FAILED, EXIT_OK, print_json
+    from .models import load_model
+
+    plant = load_model(args.system, eps=args.eps)
+    K = load_gain(args.gain)
+    K, note = _gain_on_sp_coordinates(plant, K, args.gain_kind)
+    cert = certify(plant, K, gain=args.gain_kind, lmi=not args.no_lmi, time_limit=args.time_limit)
+    if args.json:
+        data = cert.to_dict()
+        if note:
+            data["notes"].append(note)
+        print_json(data)
+    else:
+        print(cert)
+        if note:
+            print(f"  note: {note}")
+    return EXIT_OK if cert.stable is not None else EXIT_FAILED
+
+
+def _cmd_qsize(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .certify import q_sizing
+    from .cli import EXIT_OK, print_json
+    from .errors import ModelError
+    from .models import load_model
+
+    if args.q_min >= args.q_max:
+        raise ModelError(f"--q-min ({args.q_min:g}) must be below --q-max ({args.q_max:g})")
+    le: str | float = args.learning_error
+    if le != "exact-slow":
+        try:
+            le = float(le)
+        except ValueError:
+            raise ModelError(f"--learning-error must be 'exact-slow' or a number >= 0; got {le!r}") from None
+    plant = load_model(args.system, eps=args.eps)
+    res = q_sizing(plant, q_grid=np.geomspace(args.q_min, args.q_max, args.points), learning_error=le)
+    if args.json:
+        print_json(res.to_dict())
+    else:
+        print(res)
+    return EXIT_OK
