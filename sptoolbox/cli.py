@@ -75,11 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_reference)
 
     for module in _COMMAND_MODULES:
-        try:  # TEMPORARY while certify/bench land
-            mod = importlib.import_module(f"sptoolbox.{module}")
-        except ModuleNotFoundError:
-            continue
-        mod.register(sub)
+        importlib.import_module(f"sptoolbox.{module}").register(sub)
     return parser
 
 
