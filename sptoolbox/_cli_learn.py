@@ -69,8 +69,9 @@ def register(sub: Any) -> None:
         "model-free off-policy Kleinman iteration, and compare the learned gain with the model-based reference.",
     )
     p.add_argument("system", metavar="SYSTEM", nargs="?", help=SYSTEM_HELP + " (optional with --data --design)")
-    p.add_argument("--learner", choices=("slow", "full"), default="slow",
-                   help="slow: the slow state only (Algorithm 1, default); full: the full state")
+    p.add_argument("--learner", choices=("slow", "full", "central", "decentral"), default=None,
+                   help="slow: the slow state only (Algorithm 1; default for SP plants); full: the full state; "
+                   "networks: central (cluster averages, default for networks) or decentral (Algorithm 3)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
                    help="seconds of initial data the learner drops (default: 10 slowest fast time constants "
@@ -82,6 +83,9 @@ def register(sub: Any) -> None:
     p.add_argument("--data", metavar="FILE", help="learn from recorded data (.csv or .npz) instead of simulating")
     p.add_argument("--design", metavar="FILE", help="model file whose [design] table gives the weights "
                    "(default: SYSTEM's)")
+    p.add_argument("--certify", action="store_true",
+                   help="attach the full certificate of the learned gain (LMIs, eps*, cost bound) under "
+                   "'certificate' (SP plants)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_learn)
 
@@ -120,17 +124,36 @@ def _settings(args: argparse.Namespace) -> Any:
                             max_iter=getattr(args, "max_iter", 50))
 
 
+_LEARNER_TEXT = {
+    "slow": "Algorithm 1, slow state",
+    "full": "full state",
+    "central": "centralized reduced design, cluster averages",
+    "decentral": "cluster-wise decentralized design, Algorithm 3",
+}
+
+
 def _cmd_learn(args: argparse.Namespace) -> int:
     from .errors import ModelError
-    from .models import load_model
+    from .models import NetworkPlant, load_model
     from .workflow import learn_from_data, run_learning
 
     if args.system is None and not (args.data and args.design):
         raise ModelError("learn needs SYSTEM, or --data FILE together with --design FILE")
     plant = None if args.system is None else load_model(args.system, eps=args.eps)
+    is_network = isinstance(plant, NetworkPlant)
+    if args.learner is None:
+        args.learner = "central" if is_network else "slow"
+    if is_network and args.learner == "slow":
+        raise ModelError("a clustered network has learners full, central and decentral; 'slow' is for SP plants")
+    if not is_network and args.learner in ("central", "decentral"):
+        raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
+    if args.certify and is_network:
+        raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
     if args.data:
         from .trajectory import Trajectory
 
+        if is_network or args.learner in ("central", "decentral"):
+            raise ModelError("--data is supported for the slow and full learners of SP plants")
         design_plant = load_model(args.design) if args.design else plant
         traj = Trajectory.load(args.data)
         run = learn_from_data(traj, design_plant.design, args.learner, plant=plant, interval=args.interval,
@@ -140,13 +163,26 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             import dataclasses
 
             plant = dataclasses.replace(plant, design=load_model(args.design).design)
-        run = run_learning(plant, args.learner, _settings(args))
+        if is_network:
+            from .network_workflow import run_network_learning
+
+            run = run_network_learning(plant, args.learner, _settings(args))
+        else:
+            run = run_learning(plant, args.learner, _settings(args))
     data = run.to_dict()
+    if args.certify and plant is not None:
+        import time
+
+        from ._cli_certify import certificate_dict
+
+        t0 = time.perf_counter()
+        data["certificate"] = certificate_dict(plant, run.learner.K_, gain=args.learner)
+        data["timings"]["certify_s"] = time.perf_counter() - t0
     if args.json:
         print_json(data)
         return EXIT_OK
     rows = [
-        ("learner", f"{args.learner} ({'Algorithm 1, slow state' if args.learner == 'slow' else 'full state'})"),
+        ("learner", f"{args.learner} ({_LEARNER_TEXT[args.learner]})"),
         ("system", f"{data['system']} (eps = {data['eps']:g})" if plant else f"recorded data {args.data}"),
         ("data", f"{data['samples']} intervals of {data['interval']:g} s = {data['exploration_time']:g} s "
                  f"(discarded first {data['discard']:.3g} s)"),
@@ -159,9 +195,11 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             (f"reference K ({data['reference']['what']})", fmt_matrix(data["reference"]["K"])),
             ("||K - K_ref|| / ||K_ref||", f"{data['gap']['K_rel']:.3g}"),
             ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"),
-            ("stabilizes the full plant", f"{data['certificate']['stable']} (max Re pole "
-                                          f"{data['certificate']['max_real_pole']:.4g})"),
+            ("stabilizes the full plant", f"{data['certificate']['stable']} ({data['certificate']['method']})"),
         ]
+        if "structured" in data["reference"] and data["reference"]["structured"]["K_rel"] is not None:
+            rows.append(("gap to best block-diagonal gain", f"{data['reference']['structured']['K_rel']:.3g} "
+                         "(CasADi + IPOPT, full network cost)"))
     t = data["timings"]
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"))
     print_table(rows, title="sptoolbox learn")

@@ -132,10 +132,12 @@ def print_table(rows: Sequence[tuple[str, str]], title: str | None = None) -> No
 
 # --------------------------------------------------------------------------- commands
 def _cmd_reference(args: argparse.Namespace) -> int:
-    from .models import load_model
+    from .models import NetworkPlant, load_model
     from .reference import reference_summary
 
     plant = load_model(args.system, eps=args.eps)
+    if isinstance(plant, NetworkPlant):
+        return _network_reference(plant, args)
     summary = reference_summary(plant)
     data = summary.to_dict()
     if args.json:
@@ -172,6 +174,34 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"  note: {note}")
     return EXIT_OK
+
+
+def _network_reference(plant: Any, args: argparse.Namespace) -> int:
+    from .reference import network_reference_summary
+
+    data = network_reference_summary(plant)
+    if args.json:
+        print_json(data)
+        return EXIT_OK
+    rows = [
+        ("plant", f"{plant.name} ({plant.source}); {data['n_agents']} agents in {data['n_clusters']} clusters "
+                  f"{data['cluster_sizes']}, state dimension {data['state_dim']}"),
+        ("eps", f"{data['eps']:.4g} (coupling ratio; spectral estimate {data['eps_spectral']:.4g})"),
+        ("slow eigenvalues", fmt_eigs(data["slow_eigenvalues"])),
+        ("K central (aggregate Kbar)", fmt_matrix(data["K_central"], 4)),
+        ("J central on full network", _fmt_cost(data["J_central"])),
+        ("slow poles, central design", fmt_eigs(data["poles_central_slow"])),
+        ("K decentral (Kbar^alpha)", ", ".join(fmt_matrix(k, 5) for k in data["K_decentral"])),
+        ("J decentral on full network", _fmt_cost(data["J_decentral"])),
+    ]
+    print_table(rows, title="sptoolbox reference (clustered network)")
+    if data["cost_initial_state"] != "x0":
+        print("  note: costs are expected values over x0 ~ N(0, I) (no x0 in the design table)")
+    return EXIT_OK
+
+
+def _fmt_cost(x: Any) -> str:
+    return x if isinstance(x, str) else f"{x:.6g}"
 
 
 # --------------------------------------------------------------------------- entry point

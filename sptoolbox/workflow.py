@@ -132,10 +132,10 @@ class LearningRun:
     ----------
     learner : OffPolicyADP
         The fitted learner (``K_``, ``P_``, ``history_``...).
-    learner_kind : {"slow", "full"}
+    learner_kind : {"slow", "full", "central", "decentral"}
     trajectory : Trajectory
         The data the learner saw.
-    plant : Plant or None
+    plant : Plant, NetworkPlant or None
         The model used to generate and judge (``None`` when learning from recorded data alone).
     reference_K : ndarray or None
         Kbar (slow learner) or the full LQR gain (full learner).
@@ -157,12 +157,14 @@ class LearningRun:
         The exploration signal used in simulation.
     discard : float
         Seconds of initial data the learner dropped.
+    extra : dict
+        Further comparisons (e.g. ``structured``: the best decentralized gain for the full network cost).
     """
 
     learner: OffPolicyADP
-    learner_kind: LearnerKind
+    learner_kind: str
     trajectory: Trajectory
-    plant: Plant | None
+    plant: Any
     reference_K: np.ndarray | None
     K_rel_gap: float | None
     J_on_full: float | None
@@ -173,14 +175,18 @@ class LearningRun:
     settings: LearningSettings | None = None
     exploration: Any = None
     discard: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary; keys documented in docs/cli.md (``sptoolbox learn --json``)."""
         L = self.learner
+        eps = None
+        if self.plant is not None:
+            eps = self.plant.network.eps if hasattr(self.plant, "network") else self.plant.system.eps
         out: dict[str, Any] = {
             "learner": self.learner_kind,
             "system": None if self.plant is None else self.plant.name,
-            "eps": None if self.plant is None else self.plant.system.eps,
+            "eps": eps,
             "K": L.K_.tolist(),
             "P": L.P_.tolist(),
             "iterations": int(L.n_iter_),
@@ -192,25 +198,41 @@ class LearningRun:
             "exploration_time": float(L.exploration_time_),
             "interval": float(L.interval_),
             "discard": float(self.discard),
-            "history": [
-                {"k": int(h.k), "dP": _num(h.dP), "dK": _num(h.dK), "relative_residual": _num(h.relative_residual),
-                 "K": h.K.tolist()}
-                for h in L.history_
-            ],
+            "history": _history(L.history_),
             "reference": {"K": None if self.reference_K is None else self.reference_K.tolist(),
                           "J_on_full": _num(self.J_reference),
-                          "what": "Kbar (slow LQR on As, Bs)" if self.learner_kind == "slow" else "full LQR"},
+                          "what": _REFERENCE_WHAT[self.learner_kind]},
             "gap": {"K_rel": _num(self.K_rel_gap)},
             "J_on_full": _num(self.J_on_full),
             "certificate": {"stable": self.stable, "max_real_pole": _num(self.max_real_pole),
                             "method": None if self.stable is None else "eigenvalues of the full closed loop"},
             "timings": {k: float(v) for k, v in self.timings.items()},
         }
+        if self.learner_kind == "decentral":
+            out["gains"] = [g.tolist() for g in L.gains_]
+        if "structured" in self.extra:
+            out["reference"]["structured"] = self.extra["structured"]
         if self.exploration is not None:
             out["exploration"] = {"band": [float(b) for b in self.exploration.band],
                                   "n_per_input": int(self.exploration.n_per_input),
                                   "seed": None if self.settings is None else self.settings.seed}
         return out
+
+
+def _history(history: list[Any]) -> list[Any]:
+    """Per-iteration summaries; a decentralized learner has one history per cluster (a list of lists)."""
+    if history and isinstance(history[0], list):
+        return [_history(h) for h in history]
+    return [{"k": int(h.k), "dP": _num(h.dP), "dK": _num(h.dK), "relative_residual": _num(h.relative_residual),
+             "K": h.K.tolist()} for h in history]
+
+
+_REFERENCE_WHAT = {
+    "slow": "Kbar (slow LQR on As, Bs)",
+    "full": "full LQR",
+    "central": "aggregate Kbar (LQR of the cluster-average slow model)",
+    "decentral": "decoupled Kbar^alpha per cluster (block diagonal)",
+}
 
 
 def _num(x: float | None) -> float | str | None:

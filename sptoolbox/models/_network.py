@@ -905,7 +905,9 @@ def network25_model() -> dict[str, Any]:
 
     Design: ``Q = 10 I_5``, ``R = I_5`` (Section 7.1), ``Q_cluster = 10``, ``R_cluster = 1`` for every cluster
     (Section 7.2); ``K0 = I_5`` is our choice (not published): with ``B = I`` any ``K0 = k I``, ``k > 0``,
-    stabilizes the network, since ``-Lap - k U T1`` is negative definite.
+    stabilizes the network, since ``-Lap - k U T1`` is negative definite. The full-state design (Table 1,
+    ``K`` in R^(25 x 25)) uses ``Q_full = 10 I_25``, ``R_full = I_25`` (the paper's weights on every agent; the
+    default ``T'QT`` would leave the 20 intra-cluster modes unweighted).
     """
     net = network25()
     return {
@@ -923,6 +925,8 @@ def network25_model() -> dict[str, Any]:
             "Q_cluster": [10.0] * 5,
             "R_cluster": [1.0] * 5,
             "K0": 1.0,
+            "Q_full": 10.0,
+            "R_full": 1.0,
         },
     }
 

@@ -2,6 +2,7 @@
 
 from ._costs import closed_loop as closed_loop
 from ._costs import cost_of_gain as cost_of_gain
+from ._costs import lti_gain_cost as lti_gain_cost
 from ._costs import slow_gain_cost as slow_gain_cost
 from ._costs import slow_to_full_gain as slow_to_full_gain
 from ._designs import CompositeSolution as CompositeSolution
@@ -30,6 +31,7 @@ from ._structured import best_decentral_gain as best_decentral_gain
 from ._structured import best_reduced_gain as best_reduced_gain
 from ._structured import reduced_gain_gradient as reduced_gain_gradient
 from ._summary import ReferenceSummary as ReferenceSummary
+from ._summary import network_reference_summary as network_reference_summary
 from ._summary import reference_summary as reference_summary
 
 __all__ = [
@@ -55,6 +57,8 @@ __all__ = [
     "decentral_gain_cost",
     "decentral_reference",
     "full_lqr",
+    "lti_gain_cost",
+    "network_reference_summary",
     "gain_perturbation",
     "lqr",
     "reduced_closed_loop",

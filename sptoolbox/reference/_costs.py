@@ -10,7 +10,7 @@ import scipy.linalg as sla
 from ..errors import DimensionError
 from ..models import SingularlyPerturbedSystem
 
-__all__ = ["closed_loop", "cost_of_gain", "slow_gain_cost", "slow_to_full_gain"]
+__all__ = ["closed_loop", "cost_of_gain", "lti_gain_cost", "slow_gain_cost", "slow_to_full_gain"]
 
 
 def slow_to_full_gain(system: SingularlyPerturbedSystem, K: Any) -> np.ndarray:
@@ -74,15 +74,40 @@ def cost_of_gain(
     float
         The cost; ``inf`` when the closed loop is not Hurwitz.
     """
-    n, m = system.n_states, system.n_inputs
-    K_full = np.atleast_2d(np.asarray(K_full, dtype=float))
-    if K_full.shape != (m, n):
-        raise DimensionError(f"Incompatible dimensions of K_full; expected {(m, n)} but found {K_full.shape}")
+    full = system.full()
+    return lti_gain_cost(full.A, full.B, K_full, Q_full, R, x0=x0, S0=S0)
+
+
+def lti_gain_cost(A: Any, B: Any, K: Any, Q: Any, R: Any, *, x0: Any = None, S0: Any = None) -> float:
+    """Cost of ``u = -K x`` on ``x' = A x + B u``: ``x0' X x0`` (or ``trace(S0 X)``, default ``S0 = I``).
+
+    ``X`` solves ``Acl' X + X Acl + Q + K' R K = 0`` with ``Acl = A - B K``.
+
+    Parameters
+    ----------
+    A : array_like of shape (n, n)
+    B : array_like of shape (n, m)
+    K : array_like of shape (m, n)
+    Q : array_like of shape (n, n)
+    R : array_like of shape (m, m)
+    x0 : array_like of shape (n,), optional
+    S0 : array_like of shape (n, n), optional
+
+    Returns
+    -------
+    float
+        ``inf`` when ``A - B K`` is not Hurwitz.
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    n, m = B.shape
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    if K.shape != (m, n):
+        raise DimensionError(f"Incompatible dimensions of K_full; expected {(m, n)} but found {K.shape}")
     W = _initial_weight(n, x0, S0)
-    Acl = closed_loop(system, K_full)
+    Acl = A - B @ K
     if np.linalg.eigvals(Acl).real.max() >= 0:
         return float("inf")
-    Qcl = np.asarray(Q_full, dtype=float) + K_full.T @ np.asarray(R, dtype=float) @ K_full
+    Qcl = np.asarray(Q, dtype=float) + K.T @ np.asarray(R, dtype=float) @ K
     X = sla.solve_continuous_lyapunov(Acl.T, -Qcl)
     return float(np.sum(W * X))
 

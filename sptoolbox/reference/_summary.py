@@ -19,7 +19,7 @@ from ._designs import (
 )
 from ._lqr import LQRSolution
 
-__all__ = ["ReferenceSummary", "reference_summary", "eigs_to_list"]
+__all__ = ["ReferenceSummary", "reference_summary", "network_reference_summary", "eigs_to_list"]
 
 
 def eigs_to_list(values: np.ndarray) -> list[list[float]]:
@@ -148,3 +148,41 @@ def reference_summary(plant: Plant) -> ReferenceSummary:
         J_composite=J_c,
         perturbation=pert,
     )
+
+
+def network_reference_summary(plant: Any) -> dict[str, Any]:
+    """Model-based references of a clustered network, JSON-ready (what ``sptoolbox reference`` prints).
+
+    Keys: ``slow_eigenvalues`` (the r s slowest eigenvalues of A, zero mode included, as the paper counts them),
+    ``eps`` (and both estimates), ``K_central`` / ``J_central`` (aggregate slow-model LQR and its cost on the full
+    network), ``K_decentral`` (per-cluster decoupled Kbar^alpha) / ``J_decentral``, and the closed-loop slow poles
+    of the centralized design (paper Section 7.1 quotes them for Q = 10 I).
+    """
+    from ._network import central_reference, decentral_gain_cost, decentral_reference, reduced_gain_cost
+
+    net, d = plant.network, plant.design
+    central = central_reference(net, d.Q, d.R)
+    dec = decentral_reference(net, list(d.Q_cluster), list(d.R_cluster))
+    return {
+        "system": plant.name,
+        "source": plant.source,
+        "kind": plant.kind,
+        "n_agents": net.n_agents,
+        "n_clusters": net.n_clusters,
+        "state_dim": net.state_dim,
+        "cluster_sizes": list(net.cluster_sizes),
+        "eps": net.eps,
+        "eps_coupling": net.eps_coupling,
+        "eps_spectral": net.eps_spectral,
+        "slow_eigenvalues": eigs_to_list(net.slow_eigenvalues()),
+        "As": central.As.tolist(),
+        "Bs": central.Bs.tolist(),
+        "K_central": central.K.tolist(),
+        "J_central": _num(reduced_gain_cost(net, central.K, d.Q, d.R, x0=d.x0)),
+        "poles_central_slow": eigs_to_list(central.poles),
+        "K_decentral": [np.asarray(k).tolist() for k in dec.K],
+        "J_decentral": _num(decentral_gain_cost(net, list(dec.K), list(d.Q_cluster), list(d.R_cluster),
+                                                x0=d.x0).J),
+        "cost_initial_state": "x0" if d.x0 is not None else "expected over x0 ~ N(0, I)",
+        "design_defaults": list(d.defaults),
+    }

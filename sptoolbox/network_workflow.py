@@ -1,0 +1,218 @@
+"""Simulate, learn, judge on clustered networks (paper Sections 5-7): full, centralized, decentralized designs.
+
+As in :mod:`sptoolbox.workflow`, the model generates the data and judges the gain; the learner in between gets
+the trajectory, the design weights and the cluster membership, never the model.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from typing import Any, Literal
+
+import numpy as np
+
+from .errors import AssumptionError, ModelError
+from .learn import ClusterADP, DecentralizedClusterADP, FullStateADP
+from .models import NetworkPlant
+from .models._checks import hurwitz_margin
+from .workflow import LearningRun, LearningSettings
+
+__all__ = ["NetworkLearner", "run_network_learning", "judge_network", "network_band"]
+
+NetworkLearner = Literal["full", "central", "decentral"]
+NETWORK_LEARNERS = ("full", "central", "decentral")
+
+
+def network_band(
+    plant: NetworkPlant, learner: NetworkLearner, *, unknowns: int, duration: float
+) -> tuple[float, float]:
+    """Default exploration band (rad/s) for a network learner.
+
+    Reduced designs (``central``, ``decentral``) start from :func:`sptoolbox.sim.default_band` of the network's SP
+    form (well below the fast bandwidth, THEORY §3), but their interval integrals must also span the unknowns:
+    about ``hi * duration / pi`` dimensions (THEORY §3, "Rank needs bandwidth"), so the upper edge is raised to
+    ``pi * unknowns / duration`` when that is higher, capped at half the fast bandwidth. The full design needs
+    broadband excitation up to twice the fastest mode.
+    """
+    from .sim import default_band
+
+    net = plant.network
+    sp = net.to_sp().system
+    lo, hi = default_band(sp)
+    if learner == "full":
+        fastest = float(np.max(np.abs(np.linalg.eigvals(net.full().A))))
+        return lo, max(2.0 * fastest, math.pi * unknowns / duration, 2.0 * hi)
+    hi = min(max(hi, math.pi * unknowns / duration), 0.5 * sp.fast_bandwidth)
+    return min(lo, hi / 10.0), hi
+
+
+def _learner_dims(plant: NetworkPlant, learner: NetworkLearner) -> tuple[int, int, int]:
+    """(signal dim, input dim, unknowns per iteration)."""
+    net = plant.network
+    if learner == "full":
+        n, m = net.n_states, net.n_inputs
+    elif learner == "central":
+        n = m = net.n_clusters * net.state_dim
+    else:
+        n = m = net.state_dim
+    return n, m, n * (n + 1) // 2 + n * m
+
+
+def _initial_gains(plant: NetworkPlant, learner: NetworkLearner) -> np.ndarray:
+    """Behaviour / initial gain on the learner's signal, checked to stabilize (the model is at hand here)."""
+    net, d = plant.network, plant.design
+    A, B = net.full().A, net.full().B
+    if learner == "full":
+        K0 = d.K0_full
+        if K0 is None and d.K0 is not None:
+            K0 = net.M @ d.K0 @ net.T
+        key, Acl = "K0_full", None
+        if K0 is None:
+            K0 = np.zeros((net.n_inputs, net.n_states))
+        Acl = A - B @ K0
+    else:
+        K0 = d.K0 if d.K0 is not None else np.zeros((net.n_clusters * net.state_dim,) * 2)
+        key = "K0"
+        if learner == "decentral":
+            s = net.state_dim
+            K0 = np.zeros_like(K0) + np.kron(np.eye(net.n_clusters), np.ones((s, s))) * K0  # its diagonal blocks
+        Acl = A - B @ net.M @ K0 @ net.T
+    margin = hurwitz_margin(Acl)
+    if margin >= -1e-9:
+        raise AssumptionError(
+            f"{key} {'(default zeros) ' if key not in ('K0_full',) and d.K0 is None else ''}does not stabilize the "
+            f"network (max Re eig of the closed loop {margin:.4g}; the consensus mode of a Laplacian is at 0): "
+            f"give a stabilizing {key} in the design table"
+        )
+    return np.asarray(K0, dtype=float)
+
+
+def judge_network(plant: NetworkPlant, learner: NetworkLearner, K: np.ndarray) -> dict[str, Any]:
+    """Compare a learned network gain with the model-based reference.
+
+    ``central``: the aggregate slow-model Kbar; ``decentral``: the decoupled per-cluster Kbar^alpha (and, for
+    small networks, the best block-diagonal gain for the full network cost, CasADi + IPOPT); ``full``: the full
+    LQR. Costs are on the full network from ``x0`` (expected over ``x0 ~ N(0, I)`` without one).
+    """
+    from .reference import (
+        STRUCTURED_LIMIT,
+        best_decentral_gain,
+        central_reference,
+        closed_loop_eigenvalues,
+        decentral_gain_cost,
+        decentral_reference,
+        lqr,
+        lti_gain_cost,
+        reduced_gain_cost,
+    )
+
+    net, d = plant.network, plant.design
+    K = np.asarray(K, dtype=float)
+    extra: dict[str, Any] = {}
+    if learner == "central":
+        ref = central_reference(net, d.Q, d.R).K
+        J = reduced_gain_cost(net, K, d.Q, d.R, x0=d.x0)
+        J_ref = reduced_gain_cost(net, ref, d.Q, d.R, x0=d.x0)
+        eig = closed_loop_eigenvalues(net, K)
+    elif learner == "decentral":
+        s, r = net.state_dim, net.n_clusters
+        blocks = [K[a * s : (a + 1) * s, a * s : (a + 1) * s] for a in range(r)]
+        dec = decentral_reference(net, list(d.Q_cluster), list(d.R_cluster))
+        ref = dec.K_block
+        J = decentral_gain_cost(net, blocks, list(d.Q_cluster), list(d.R_cluster), x0=d.x0).J
+        J_ref = decentral_gain_cost(net, list(dec.K), list(d.Q_cluster), list(d.R_cluster), x0=d.x0).J
+        eig = closed_loop_eigenvalues(net, K)
+        if net.n_states <= STRUCTURED_LIMIT:
+            opt = best_decentral_gain(net, list(d.Q_cluster), list(d.R_cluster), x0=d.x0)
+            extra["structured"] = {
+                "status": opt.status,
+                "K": None if opt.K is None else np.asarray(opt.K).tolist(),
+                "J": opt.J,
+                "K_rel": None if opt.K is None else float(np.linalg.norm(K - opt.K) / np.linalg.norm(opt.K)),
+            }
+    else:
+        Q_full, R_full = plant.full_weights()
+        A, B = net.full().A, net.full().B
+        ref = lqr(A, B, Q_full, R_full, name="the full network (A, B)").K
+        J = lti_gain_cost(A, B, K, Q_full, R_full, x0=d.x0)
+        J_ref = lti_gain_cost(A, B, ref, Q_full, R_full, x0=d.x0)
+        eig = np.linalg.eigvals(A - B @ K)
+    max_re = float(np.max(np.real(eig)))
+    return {
+        "reference_K": ref,
+        "K_rel_gap": float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
+        "J_on_full": J,
+        "J_reference": J_ref,
+        "stable": bool(max_re < 0),
+        "max_real_pole": max_re,
+        "extra": extra,
+    }
+
+
+def run_network_learning(
+    plant: NetworkPlant, learner: NetworkLearner = "central", settings: LearningSettings | None = None
+) -> LearningRun:
+    """Simulate an exploration experiment on a clustered network, learn, and judge.
+
+    ``central`` and ``decentral`` explore through the reduced input ``u = M u_tilde`` with behaviour
+    ``u_tilde = -K0 y + e(t)`` (``y = T x``, the cluster averages; ``decentral`` uses the diagonal blocks of
+    ``K0``); ``full`` explores every agent input with ``u = -K0_full x + e(t)`` (default ``M K0 T``).
+
+    Parameters
+    ----------
+    plant : NetworkPlant
+    learner : {"full", "central", "decentral"}
+    settings : LearningSettings, optional
+
+    Returns
+    -------
+    LearningRun
+    """
+    from .models import LTISystem
+    from .sim import ExcitationWarning, design_exploration, simulate
+
+    if learner not in NETWORK_LEARNERS:
+        raise ModelError(f"learner must be one of {', '.join(NETWORK_LEARNERS)} for a network; found {learner!r}")
+    settings = settings or LearningSettings()
+    net, d = plant.network, plant.design
+    _, m, unknowns = _learner_dims(plant, learner)
+    K0 = _initial_gains(plant, learner)
+    duration = settings.n_intervals * settings.interval
+    band = settings.band or network_band(plant, learner, unknowns=unknowns, duration=duration)
+    n_inputs = net.n_inputs if learner == "full" else net.n_clusters * net.state_dim
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExcitationWarning)
+        exploration = design_exploration(n_inputs, band=band, n_unknowns=unknowns, duration=duration,
+                                         seed=settings.seed)
+    sp = net.to_sp().system
+    discard = settings.discard if settings.discard is not None else 10.0 / sp.fast_bandwidth
+    n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
+    A, B = net.full().A, net.full().B
+    if learner == "full":
+        system, measure = LTISystem(A, B), "full"
+    else:
+        system, measure = LTISystem(A, B @ net.M), net.T
+    t0 = time.perf_counter()
+    traj = simulate(system, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
+                    K0=K0, x0=d.x0, measure=measure, noise_std=settings.noise_std, seed=settings.seed)
+    t1 = time.perf_counter()
+    common = dict(tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval)
+    clusters = [list(c) for c in net.clusters]
+    if learner == "full":
+        Q_full, R_full = plant.full_weights()
+        est: Any = FullStateADP(Q=Q_full, R=R_full, K0=K0, **common)
+    elif learner == "central":
+        est = ClusterADP(clusters=clusters, state_dim=net.state_dim, Q=d.Q, R=d.R, K0=K0, **common)
+    else:
+        s = net.state_dim
+        K0_blocks = [K0[a * s : (a + 1) * s, a * s : (a + 1) * s] for a in range(net.n_clusters)]
+        est = DecentralizedClusterADP(clusters=clusters, state_dim=s, Q=list(d.Q_cluster), R=list(d.R_cluster),
+                                      K0=K0_blocks, **common)
+    est.fit(traj)
+    t2 = time.perf_counter()
+    verdict = judge_network(plant, learner, est.K_)
+    return LearningRun(learner=est, learner_kind=learner, trajectory=traj, plant=plant,
+                       timings={"simulate_s": t1 - t0, "learn_s": t2 - t1}, settings=settings,
+                       exploration=exploration, discard=discard, **verdict)
