@@ -156,7 +156,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             raise ModelError("--data is supported for the slow and full learners of SP plants")
         design_plant = load_model(args.design) if args.design else plant
         traj = Trajectory.load(args.data)
-        run = learn_from_data(traj, design_plant.design, args.learner, plant=plant, interval=args.interval,
+        run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
                               discard=args.discard or 0.0, settings=_settings(args))
     else:
         if args.design:
@@ -211,36 +211,29 @@ def _fmt(x: Any) -> str:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    import warnings
-
-    from .models import load_model
-    from .sim import ExcitationWarning, design_exploration, simulate
-    from .workflow import _check_initial_gain, exploration_band, learner_weights
+    from .errors import ModelError
+    from .models import NetworkPlant, load_model
+    from .workflow import simulate_experiment
 
     plant = load_model(args.system, eps=args.eps)
-    s = plant.system
+    if isinstance(plant, NetworkPlant):
+        raise ModelError("simulate writes the experiment of the slow/full learners of SP plants; for a network use "
+                         "`sptoolbox learn SYSTEM --learner central|decentral|full`")
     settings = _settings(args)
-    weights = learner_weights(plant.design, args.learner, s.n_slow)
-    K0 = _check_initial_gain(plant, args.learner, weights["K0"])
-    dim = s.n_slow if args.learner == "slow" else s.n_states
-    band = settings.band or exploration_band(plant, args.learner)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExcitationWarning)
-        e = design_exploration(s.n_inputs, band=band, n_unknowns=dim * (dim + 1) // 2 + dim * s.n_inputs,
-                               seed=settings.seed)
-    traj = simulate(s, e, n_intervals=settings.n_intervals, interval=settings.interval, substeps=settings.substeps,
-                    K0=K0, x0=plant.design.x0, measure="slow" if args.learner == "slow" else "full",
-                    noise_std=settings.noise_std, seed=settings.seed)
+    traj, e, discard, _ = simulate_experiment(plant, args.learner, settings)
+    s = plant.system
     path = traj.save(args.out, overwrite=args.force)
     summary = {"out": str(path), "samples": int(traj.n_samples), "intervals": settings.n_intervals,
                "interval": settings.interval, "duration": float(traj.duration),
                "columns": {"y": 0 if traj.y is None else traj.y.shape[1],
                            "x": 0 if traj.x is None else traj.x.shape[1], "u": traj.u.shape[1]},
-               "band": [float(b) for b in e.band], "system": plant.name, "eps": s.eps}
+               "band": [float(b) for b in e.band], "system": plant.name, "eps": s.eps, "discard": discard,
+               "state_coordinates": "x" if plant.decomposition is not None else "[y; z]"}
     if args.json:
         print_json(summary)
     else:
-        print(f"wrote {summary['samples']} samples ({summary['duration']:g} s; y: {summary['columns']['y']}, "
+        print(f"wrote {summary['samples']} samples ({summary['duration']:g} s, learn with --discard {discard:.3g}; "
+              f"y: {summary['columns']['y']}, "
               f"x: {summary['columns']['x']}, u: {summary['columns']['u']} columns) to {path}")
     return EXIT_OK
 

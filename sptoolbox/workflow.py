@@ -16,7 +16,7 @@ import numpy as np
 from .errors import AssumptionError, DataError, ModelError
 from .learn import FullStateADP, OffPolicyADP, SlowStateADP
 from .models import Design, Plant
-from .models._checks import hurwitz_margin
+from .models._checks import hurwitz_margin, is_hurwitz
 from .trajectory import Trajectory
 
 __all__ = ["LearningSettings", "LearningRun", "learner_weights", "run_learning", "learn_from_data",
@@ -102,19 +102,44 @@ def _check_initial_gain(plant: Plant, learner: LearnerKind, K0: np.ndarray | Non
     m, dim = B.shape[1], A.shape[0]
     if K0 is None:
         margin = hurwitz_margin(A)
-        if margin >= 0:
+        if not is_hurwitz(A, margin):
             raise AssumptionError(
                 f"the {what} is not Hurwitz (max Re eig {margin:.4g}) and the design table has no {key}: "
                 f"give a stabilizing initial gain {key} of shape ({m}, {dim})"
             )
         return np.zeros((m, dim))
     margin = hurwitz_margin(A - B @ K0)
-    if margin >= 0:
+    if not is_hurwitz(A - B @ K0, margin):
         raise AssumptionError(
             f"{key} does not stabilize the {what} (max Re eig of the closed loop {margin:.4g}); "
             "Kleinman's iteration needs a stabilizing initial gain"
         )
     return np.asarray(K0, dtype=float)
+
+
+def _transform(plant: Plant | None) -> np.ndarray | None:
+    """``[T; G]`` (x -> [y; z]) of a ``kind = "lti"`` plant, whose users measure the original state ``x``;
+    ``None`` for explicit SP plants, whose state is ``[y; z]`` already."""
+    dec = None if plant is None else getattr(plant, "decomposition", None)
+    return None if dec is None else dec.transform
+
+
+def _full_weights_in_x(weights: dict[str, Any], Tcal: np.ndarray) -> dict[str, Any]:
+    """Full-state weights on [y; z] expressed for x = Tcal^-1 [y; z]: Q -> Tcal' Q Tcal, K0 -> K0 Tcal."""
+    out = dict(weights)
+    out["Q"] = Tcal.T @ np.asarray(weights["Q"]) @ Tcal
+    if weights.get("K0") is not None:
+        out["K0"] = np.asarray(weights["K0"]) @ Tcal
+    return out
+
+
+def _judge_in_x(plant: Plant, learner: LearnerKind, K_x: np.ndarray, Tcal: np.ndarray) -> dict[str, Any]:
+    """:func:`judge` for a full-state gain on the original x: judged on [y; z], reported on x."""
+    verdict = judge(plant, learner, K_x @ np.linalg.inv(Tcal))
+    ref = verdict["reference_K"] @ Tcal
+    verdict["reference_K"] = ref
+    verdict["K_rel_gap"] = float(np.linalg.norm(K_x - ref) / np.linalg.norm(ref))
+    return verdict
 
 
 def _make_learner(learner: LearnerKind, weights: dict[str, Any], settings: LearningSettings,
@@ -265,15 +290,70 @@ def judge(plant: Plant, learner_kind: LearnerKind, K: np.ndarray) -> dict[str, A
         J_ref = cost_of_gain(s, ref, d.Q_full, d.R_full, x0=d.x0)
         K_full = K
     full = s.full()
-    max_re = float(np.max(np.linalg.eigvals(full.A - full.B @ K_full).real))
+    Acl = full.A - full.B @ K_full
+    max_re = hurwitz_margin(Acl)
     return {
         "reference_K": ref,
         "K_rel_gap": float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
         "J_on_full": J,
         "J_reference": J_ref,
-        "stable": bool(max_re < 0),
+        "stable": is_hurwitz(Acl, max_re),
         "max_real_pole": max_re,
     }
+
+
+def simulate_experiment(
+    plant: Plant, learner: LearnerKind = "slow", settings: LearningSettings | None = None
+) -> tuple[Trajectory, Any, float, dict[str, Any]]:
+    """The exploration experiment a learner on ``plant`` gets: behaviour ``u = -K0 y + e(t)`` from ``x0``.
+
+    Records ``settings.n_intervals`` learning intervals after the discard window (the boundary layer, recorded
+    too so the learner can drop it). For a ``kind = "lti"`` plant the state ``x`` of the trajectory is the
+    original state (``x = Tcal^-1 [y; z]``) and the full-state weights are mapped to it.
+
+    Returns
+    -------
+    trajectory : Trajectory
+    exploration : SumOfSinusoids
+    discard : float
+        Seconds the learner should drop.
+    weights : dict
+        ``Q``, ``R``, ``K0`` for the learner, in the coordinates of the trajectory's signal.
+    """
+    from .sim import ExcitationWarning, design_exploration, simulate
+
+    if learner not in ("slow", "full"):
+        raise ModelError(f"learner must be 'slow' or 'full'; found {learner!r}")
+    settings = settings or LearningSettings()
+    s = plant.system
+    weights = learner_weights(plant.design, learner, s.n_slow)
+    weights["K0"] = _check_initial_gain(plant, learner, weights["K0"])
+    dim = s.n_slow if learner == "slow" else s.n_states
+    unknowns = dim * (dim + 1) // 2 + dim * s.n_inputs
+    band = settings.band or exploration_band(plant, learner)
+    duration = settings.n_intervals * settings.interval
+    with warnings.catch_warnings():
+        # The bandwidth rule of thumb is conservative for small problems; the learner's rank check reports
+        # precisely what is short when something is.
+        warnings.simplefilter("ignore", ExcitationWarning)
+        exploration = design_exploration(s.n_inputs, band=band, n_unknowns=unknowns, duration=duration,
+                                         seed=settings.seed)
+    discard = settings.discard if settings.discard is not None else 10.0 / s.fast_bandwidth
+    # Record the discard window on top, so the learner keeps exactly n_intervals intervals.
+    n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
+    traj = simulate(s, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
+                    K0=weights["K0"], x0=plant.design.x0, measure="slow" if learner == "slow" else "full",
+                    noise_std=settings.noise_std, seed=settings.seed)
+    Tcal = _transform(plant)
+    if learner == "full":
+        # The simulator puts sensor noise on the measured y (= the state here); FullStateADP reads x.
+        x = traj.y if Tcal is None else traj.y @ np.linalg.inv(Tcal).T
+        traj = Trajectory(t=traj.t, u=traj.u, x=x, interval=traj.interval)
+        if Tcal is not None:
+            weights = _full_weights_in_x(weights, Tcal)
+    elif Tcal is not None:
+        traj = Trajectory(t=traj.t, u=traj.u, y=traj.y, x=traj.x @ np.linalg.inv(Tcal).T, interval=traj.interval)
+    return traj, exploration, discard, weights
 
 
 def run_learning(
@@ -299,43 +379,14 @@ def run_learning(
     AssumptionError
         No stabilizing initial gain.
     """
-    from .sim import design_exploration, simulate
-
-    if learner not in ("slow", "full"):
-        raise ModelError(f"learner must be 'slow' or 'full'; found {learner!r}")
     settings = settings or LearningSettings()
-    s = plant.system
-    weights = learner_weights(plant.design, learner, s.n_slow)
-    weights["K0"] = _check_initial_gain(plant, learner, weights["K0"])
-    dim = s.n_slow if learner == "slow" else s.n_states
-    unknowns = dim * (dim + 1) // 2 + dim * s.n_inputs
-    band = settings.band or exploration_band(plant, learner)
-    duration = settings.n_intervals * settings.interval
-    from .sim import ExcitationWarning
-
-    with warnings.catch_warnings():
-        # The bandwidth rule of thumb is conservative for small problems; the learner's rank check reports
-        # precisely what is short when something is.
-        warnings.simplefilter("ignore", ExcitationWarning)
-        exploration = design_exploration(s.n_inputs, band=band, n_unknowns=unknowns, duration=duration,
-                                         seed=settings.seed)
-    discard = settings.discard
-    if discard is None:
-        discard = 10.0 / s.fast_bandwidth
-    # Record the discard window on top, so the learner keeps exactly n_intervals intervals.
-    n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
     t0 = time.perf_counter()
-    traj = simulate(s, exploration, n_intervals=n_record, interval=settings.interval,
-                    substeps=settings.substeps, K0=weights["K0"], x0=plant.design.x0,
-                    measure="slow" if learner == "slow" else "full", noise_std=settings.noise_std,
-                    seed=settings.seed)
+    traj, exploration, discard, weights = simulate_experiment(plant, learner, settings)
     t1 = time.perf_counter()
-    if learner == "full" and settings.noise_std > 0:
-        # The simulator puts sensor noise on the measured y (= x here); FullStateADP reads x, so hand it that.
-        traj = Trajectory(t=traj.t, u=traj.u, x=traj.y, interval=traj.interval)
+    Tcal = _transform(plant) if learner == "full" else None
     est = _make_learner(learner, weights, settings, discard, settings.interval).fit(traj)
     t2 = time.perf_counter()
-    verdict = judge(plant, learner, est.K_)
+    verdict = judge(plant, learner, est.K_) if Tcal is None else _judge_in_x(plant, learner, est.K_, Tcal)
     return LearningRun(learner=est, learner_kind=learner, trajectory=traj, plant=plant,
                        timings={"simulate_s": t1 - t0, "learn_s": t2 - t1}, settings=settings,
                        exploration=exploration, discard=discard, **verdict)
@@ -343,7 +394,7 @@ def run_learning(
 
 def learn_from_data(
     trajectory: Trajectory,
-    design: Design,
+    design: Design | Plant,
     learner: LearnerKind = "slow",
     *,
     plant: Plant | None = None,
@@ -357,8 +408,9 @@ def learn_from_data(
     ----------
     trajectory : Trajectory
         Recorded data: ``y`` for the slow learner, ``x`` for the full one.
-    design : Design
-        Weights (``Q``, ``R``, ``K0``; full: ``Q_full``, ``R_full``, ``K0_full``).
+    design : Design or Plant
+        Weights (``Q``, ``R``, ``K0``; full: ``Q_full``, ``R_full``, ``K0_full``), or a plant whose design table
+        gives them (for a ``kind = "lti"`` plant the full-state data ``x`` are in its original coordinates).
     learner : {"slow", "full"}
     plant : Plant, optional
         A model to judge the result against; without one, no reference is computed.
@@ -376,17 +428,24 @@ def learn_from_data(
         raise DataError("the slow learner needs the measured signal y (columns y1..yr); the data have none")
     if learner == "full" and trajectory.x is None:
         raise DataError("the full-state learner needs the state x (columns x1..xn); the data have none")
+    Tcal = None
+    if isinstance(design, Plant):
+        Tcal = _transform(design) if learner == "full" else None
+        design = design.design
     n_slow = design.Q.shape[0]
     weights = learner_weights(design, learner, n_slow)
     if weights["K0"] is None and plant is not None:
         weights["K0"] = _check_initial_gain(plant, learner, None)
+    if Tcal is not None:
+        weights = _full_weights_in_x(weights, Tcal)
     t0 = time.perf_counter()
     est = _make_learner(learner, weights, settings, discard, interval).fit(trajectory)
     t1 = time.perf_counter()
     verdict: dict[str, Any] = dict(reference_K=None, K_rel_gap=None, J_on_full=None, J_reference=None,
                                    stable=None, max_real_pole=None)
     if plant is not None:
-        verdict = judge(plant, learner, est.K_)
+        T_plant = _transform(plant) if learner == "full" else None
+        verdict = judge(plant, learner, est.K_) if T_plant is None else _judge_in_x(plant, learner, est.K_, T_plant)
     return LearningRun(learner=est, learner_kind=learner, trajectory=trajectory, plant=plant,
                        timings={"simulate_s": 0.0, "learn_s": t1 - t0}, settings=settings, discard=discard,
                        **verdict)

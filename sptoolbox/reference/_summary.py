@@ -78,7 +78,8 @@ class ReferenceSummary:
             "n_fast": s.n_fast,
             "n_inputs": s.n_inputs,
             "state_coordinates": "x" if x_coords else "[y; z]",
-            "x0": None if p.design.x0 is None else p.design.x0.tolist(),
+            "x0": None if p.design.x0 is None else (p.decomposition.to_original(p.design.x0) if x_coords
+                                                     else p.design.x0).tolist(),
             "cost_initial_state": "x0" if p.design.x0 is not None else "expected over x0 ~ N(0, I)",
             "design_defaults": list(p.design.defaults),
             "As": s.slow().A.tolist(),
