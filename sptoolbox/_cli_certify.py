@@ -150,6 +150,10 @@ def _cmd_certify(args: argparse.Namespace) -> int:
 
     plant = load_model(args.system, eps=args.eps)
     K = load_gain(args.gain)
+    if not hasattr(plant, "system"):  # a clustered network: resolve_system says what to do instead
+        from .certify._closed_loop import resolve_system
+
+        resolve_system(plant)
     K, note = _gain_on_sp_coordinates(plant, K, args.gain_kind)
     cert = certify(plant, K, gain=args.gain_kind, lmi=not args.no_lmi, time_limit=args.time_limit)
     if args.json:

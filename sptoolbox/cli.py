@@ -12,7 +12,7 @@ import json
 import math
 import sys
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -47,12 +47,19 @@ def _nonneg_int(text: str) -> int:
     return value
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line ``error: ...`` and exit status 2, like every other bad input."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 SYSTEM_HELP = "built-in example name (chow-kokotovic, chow-kokotovic-output) or a .toml/.json model file"
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (kept free of heavy imports)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="sptoolbox",
         description="Reduced-dimensional RL control for singularly perturbed systems: "
         "model-based references and model-free learners.",

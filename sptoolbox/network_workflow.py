@@ -16,7 +16,7 @@ import numpy as np
 from .errors import AssumptionError, ModelError
 from .learn import ClusterADP, DecentralizedClusterADP, FullStateADP
 from .models import NetworkPlant
-from .models._checks import hurwitz_margin
+from .models._checks import HURWITZ_RTOL, hurwitz_margin, is_hurwitz
 from .workflow import LearningRun, LearningSettings
 
 __all__ = ["NetworkLearner", "run_network_learning", "judge_network", "network_band"]
@@ -80,7 +80,7 @@ def _initial_gains(plant: NetworkPlant, learner: NetworkLearner) -> np.ndarray:
             K0 = np.zeros_like(K0) + np.kron(np.eye(net.n_clusters), np.ones((s, s))) * K0  # its diagonal blocks
         Acl = A - B @ net.M @ K0 @ net.T
     margin = hurwitz_margin(Acl)
-    if margin >= -1e-9:
+    if not is_hurwitz(Acl, margin):
         raise AssumptionError(
             f"{key} {'(default zeros) ' if key not in ('K0_full',) and d.K0 is None else ''}does not stabilize the "
             f"network (max Re eig of the closed loop {margin:.4g}; the consensus mode of a Laplacian is at 0): "
@@ -140,12 +140,15 @@ def judge_network(plant: NetworkPlant, learner: NetworkLearner, K: np.ndarray) -
         J_ref = lti_gain_cost(A, B, ref, Q_full, R_full, x0=d.x0)
         eig = np.linalg.eigvals(A - B @ K)
     max_re = float(np.max(np.real(eig)))
+    # The relative margin of is_hurwitz (a numerically zero pole is not "stable"), scaled by the eigenvalues at
+    # hand: large networks only compute the rightmost few.
+    stable = max_re < -HURWITZ_RTOL * max(1.0, float(np.max(np.abs(eig))))
     return {
         "reference_K": ref,
         "K_rel_gap": float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
         "J_on_full": J,
         "J_reference": J_ref,
-        "stable": bool(max_re < 0),
+        "stable": bool(stable),
         "max_real_pole": max_re,
         "extra": extra,
     }

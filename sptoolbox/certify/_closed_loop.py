@@ -32,6 +32,11 @@ def resolve_system(system: Any) -> tuple[SingularlyPerturbedSystem, Plant | None
         return system.system, system
     if isinstance(system, SingularlyPerturbedSystem):
         return system, None
+    if hasattr(system, "network"):
+        raise ModelError(
+            "certificates are for SP plants; for a clustered network, `sptoolbox learn` reports the closed-loop "
+            "eigenvalue check (certificate.stable) of the full network"
+        )
     raise ModelError(
         f"expected a SingularlyPerturbedSystem or a Plant (from load_model); found {type(system).__name__}"
     )

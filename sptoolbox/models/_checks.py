@@ -93,7 +93,13 @@ def weight_matrix(value: Any, size: int, name: str, *, definite: bool) -> np.nda
     -------
     ndarray of shape (size, size)
     """
-    arr = np.array(value, dtype=float) if np.ndim(value) == 0 else as_matrix(value, name)
+    if np.ndim(value) == 0:
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"{name} must be a number or a matrix; found {value!r}") from None
+    else:
+        arr = as_matrix(value, name)
     if arr.ndim == 0:
         if not np.isfinite(arr):
             raise ModelError(f"{name} must be finite; found {float(arr)}")
@@ -118,3 +124,24 @@ def hurwitz_margin(A: np.ndarray) -> float:
     if A.size == 0:
         return -np.inf
     return float(np.max(np.linalg.eigvals(A).real))
+
+
+# An eigenvalue this close to the imaginary axis (relative to ||A||) is numerically marginal, not stable: a
+# zero eigenvalue computes as +-1e-15 and must not pass as Hurwitz.
+HURWITZ_RTOL = 1e-9
+
+
+def is_hurwitz(A: np.ndarray, margin: float | None = None) -> bool:
+    """Whether every eigenvalue of ``A`` has real part below ``-HURWITZ_RTOL * max(1, ||A||)``.
+
+    Parameters
+    ----------
+    A : ndarray of shape (n, n)
+    margin : float, optional
+        Largest real part, when already computed (:func:`hurwitz_margin`).
+    """
+    A = np.asarray(A, dtype=float)
+    if margin is None:
+        margin = hurwitz_margin(A)
+    scale = max(1.0, float(np.linalg.norm(A, 1))) if A.size else 1.0
+    return bool(margin < -HURWITZ_RTOL * scale)

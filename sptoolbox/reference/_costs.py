@@ -9,6 +9,7 @@ import scipy.linalg as sla
 
 from ..errors import DimensionError
 from ..models import SingularlyPerturbedSystem
+from ..models._checks import is_hurwitz
 
 __all__ = ["closed_loop", "cost_of_gain", "lti_gain_cost", "slow_gain_cost", "slow_to_full_gain"]
 
@@ -105,7 +106,7 @@ def lti_gain_cost(A: Any, B: Any, K: Any, Q: Any, R: Any, *, x0: Any = None, S0:
         raise DimensionError(f"Incompatible dimensions of K_full; expected {(m, n)} but found {K.shape}")
     W = _initial_weight(n, x0, S0)
     Acl = A - B @ K
-    if np.linalg.eigvals(Acl).real.max() >= 0:
+    if not is_hurwitz(Acl):
         return float("inf")
     Qcl = np.asarray(Q, dtype=float) + K.T @ np.asarray(R, dtype=float) @ K
     X = sla.solve_continuous_lyapunov(Acl.T, -Qcl)

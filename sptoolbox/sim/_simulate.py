@@ -39,6 +39,8 @@ _BLOWUP = 1e12
 # Samples handled at once: bounds memory at about _CHUNK * 2 m k floats, and an unstable loop is stopped
 # within one chunk of its blow-up.
 _CHUNK = 2048
+# Largest trajectory record (t, x, u, y as float64) simulate will allocate.
+_MAX_RECORD_BYTES = 4e9
 
 
 def simulate(
@@ -192,6 +194,13 @@ def simulate(
 
     dt = interval / substeps
     n_samples = n_intervals * substeps + 1
+    # t, x, u and y are held in memory: refuse a record that cannot fit rather than fail half-way.
+    record_bytes = 8 * n_samples * (1 + 2 * n + 2 * m)
+    if record_bytes > _MAX_RECORD_BYTES:
+        raise ModelError(
+            f"a record of {n_samples} samples x {n} states would need about {record_bytes / 1e9:.3g} GB "
+            f"(limit {_MAX_RECORD_BYTES / 1e9:g} GB): use fewer intervals, fewer substeps or a shorter discard"
+        )
     t = discard + dt * np.arange(n_samples)
     # An unstable loop may overflow before a check sees it: inf/nan then count as a blow-up, not a warning.
     with np.errstate(over="ignore", invalid="ignore"):
