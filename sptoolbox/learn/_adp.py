@@ -21,6 +21,9 @@ from ._weights import validate_weights
 
 __all__ = ["OffPolicyADP", "SlowStateADP", "FullStateADP"]
 
+# Above this condition number of [I_sym, I_yu] the regression amplifies data errors beyond usefulness.
+_ILL_CONDITIONED = 1e6
+
 _FITTED = frozenset(
     {
         "K_",
@@ -202,6 +205,13 @@ class OffPolicyADP:
                 stacklevel=2,
             )
 
+        if data.condition > _ILL_CONDITIONED:
+            warnings.warn(
+                f"{type(self).__name__}: the data matrix is ill-conditioned (condition {data.condition:.3g}): the "
+                "learned gain may be far from the optimum; explore longer or with more bandwidth",
+                RuntimeWarning,
+                stacklevel=2,
+            )
         self.K_ = result.K
         self.P_ = result.P
         self.history_: list[IterationRecord] = result.history

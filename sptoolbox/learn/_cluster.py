@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import numbers
 import time
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import scipy.linalg
 
-from sptoolbox.errors import DataError, DimensionError, ModelError
+from sptoolbox.errors import ConvergenceError, DataError, DimensionError, ModelError
 
 from ._adp import OffPolicyADP
 from ._data import as_signal, build_data_matrices
@@ -252,8 +253,14 @@ class DecentralizedClusterADP(ClusterADP):
                 raise type(exc)(f"cluster {a}: {exc}") from None
             data = build_data_matrices(t, y[:, cols], u[:, cols], interval=interval, discard=self.discard,
                                        signal_name=f"y^{a} (average of cluster {a})")
-            res = kleinman_offpolicy(data, Q, R, K0, tol=float(self.tol), max_iter=int(self.max_iter),
-                                     raise_on_max_iter=bool(self.raise_on_max_iter))
+            try:
+                res = kleinman_offpolicy(data, Q, R, K0, tol=float(self.tol), max_iter=int(self.max_iter),
+                                         raise_on_max_iter=bool(self.raise_on_max_iter))
+            except ConvergenceError as exc:
+                raise ConvergenceError(f"cluster {a}: {exc}", exc.history) from None
+            if not res.converged:
+                warnings.warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
+                              "keeping its last iterate", RuntimeWarning, stacklevel=2)
             gains.append(res.K)
             Ps.append(res.P)
             histories.append(res.history)

@@ -299,8 +299,10 @@ def kleinman_offpolicy(
         if min_eig < -_PSD_RTOL * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
             raise ConvergenceError(
-                f"iteration {k}: P_{k} is indefinite (smallest eigenvalue {min_eig:.3g}), so {who} does not "
-                "stabilize the plant that produced the data; the iteration diverged",
+                f"iteration {k}: P_{k} is indefinite (smallest eigenvalue {min_eig:.3g}): either {who} does not "
+                "stabilize the plant that produced the data, or the data do not follow an LTI model in this "
+                f"signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual "
+                f"{history[-1].relative_residual:.3g})",
                 history,
             )
         if k == 0:

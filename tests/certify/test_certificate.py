@@ -146,9 +146,13 @@ def test_lmi_off_and_size_limit_fall_back_to_lyapunov():
 
 def test_time_budget_is_respected():
     c = certify(parasitic_lag(0.1), [[1.0, np.sqrt(3.0)]], time_limit=1e-9)
-    # the first solve still runs (with the solver's minimum time limit); nothing hangs and nothing is invented
-    assert c.seconds < 30
+    # the first solve still runs (with the solver's minimum time limit); nothing hangs and nothing is invented:
+    # the budget shows in the certificate, and any verdict is backed by the eigenvalue cross-check
+    d = c.to_dict()
     assert c.stable in (True, None)
+    assert c.stable is None or d["stable_eigenvalues"] is True
+    assert d["statuses"]["eps_bar"] == "time_limit"
+    assert any("time budget used up" in note for note in d["notes"])
 
 
 def test_import_does_not_import_cvxpy():
