@@ -211,13 +211,15 @@ def _is_linear_feedback(y: np.ndarray, u: np.ndarray) -> bool:
 
 
 def _gram(Z: np.ndarray) -> np.ndarray:
-    """``Z'Z`` by a symmetric rank-k update (half the flops of a general product)."""
+    """``Z'Z`` by a symmetric rank-k update (half the flops of a general product); ``Z`` best in Fortran order."""
     import scipy.linalg.blas
 
+    p = Z.shape[1]
     if Z.size == 0:
-        return np.zeros((Z.shape[1], Z.shape[1]))
-    U = scipy.linalg.blas.dsyrk(1.0, np.asfortranarray(Z), trans=1, lower=0)
-    G = np.triu(U) + np.triu(U, 1).T
+        return np.zeros((p, p))
+    U = scipy.linalg.blas.dsyrk(1.0, np.asfortranarray(Z), trans=1, lower=0)  # upper triangle, zeros below
+    G = U + U.T
+    G.flat[:: p + 1] *= 0.5
     G.setflags(write=False)
     return G
 
@@ -403,8 +405,11 @@ def build_data_matrices(
     I_sym = I_full[:, iu, ju]
     I_yu = (yw @ us[window]).reshape(n_int, r * m)  # ∫ y u', flattened row-major = y ⊗ u order
 
-    gram = _gram(np.hstack([delta_sym, I_sym, I_yu]))
-    rank, condition = _numerical_rank(np.hstack([I_sym, I_yu]), gram[n_sym:, n_sym:])
+    # Z = [delta_sym, I_sym, I_yu] laid out column-major once, for the rank-k update of its Gram matrix.
+    Z = np.empty((n_int, 2 * n_sym + r * m), order="F")
+    Z[:, :n_sym], Z[:, n_sym : 2 * n_sym], Z[:, 2 * n_sym :] = delta_sym, I_sym, I_yu
+    gram = _gram(Z)
+    rank, condition = _numerical_rank(Z[:, n_sym:], gram[n_sym:, n_sym:])
     if check_rank and rank < unknowns:
         duration = n_int * interval
         used = slice(i0, ends[-1] + 1)

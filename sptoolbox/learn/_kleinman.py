@@ -130,11 +130,12 @@ def _coupling_adjoint(M: np.ndarray, V: np.ndarray, iu: np.ndarray, ju: np.ndarr
     """
     r, m = M.shape
     p = V.shape[1]
-    W = np.empty((p, r, r))
-    W[:, iu, ju] = V.T
-    W[:, ju, iu] = V.T
-    MW = np.matmul(M.T, W)  # (p, m, r)
-    return MW.transpose(0, 2, 1).reshape(p, r * m).T
+    # All p symmetric matrices side by side, [W_1 ... W_p] (r, p r), so that one GEMM forms every M' W_b.
+    W = np.empty((r, p, r))
+    W[iu, :, ju] = V
+    W[ju, :, iu] = V
+    MW = (M.T @ W.reshape(r, p * r)).reshape(m, p, r)  # MW[j, b, a] = (M' W_b)[j, a]
+    return MW.transpose(2, 0, 1).reshape(r * m, p)  # row a m + j: column-major vec of each (m, r) block
 
 
 def _times_kron_R(X: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -187,7 +188,9 @@ def kleinman_offpolicy(
     tol : float, default 1e-8
         Relative stopping rule: stop when ``||P_k - P_(k-1)||_F < tol max(1, ||P_k||_F)`` or
         ``||K_(k+1) - K_k||_F < tol max(1, ||K_(k+1)||_F)`` (a gain that no longer changes reproduces the same
-        ``P`` at the next step). Relative, because round-off in ``P_k`` scales with ``||P_k||``.
+        ``P`` at the next step). Relative, because round-off in ``P_k`` scales with ``||P_k||``. Also stop, as
+        converged, at the round-off floor: when a step below ``sqrt(tol)`` (relative) is no smaller than the one
+        before it (Kleinman's steps shrink quadratically until the floor of the data and the arithmetic).
     max_iter : int, default 50
         Maximum number of iterations.
     raise_on_max_iter : bool, default True
@@ -317,6 +320,11 @@ def kleinman_offpolicy(
         K = K_next
         # Relative stopping rule: ||P|| carries the units of the cost, and round-off in P_k scales with it.
         if (P_prev is not None and dP < tol * max(1.0, P_norm)) or dK < tol * max(1.0, float(np.linalg.norm(K))):
+            converged = True
+            break
+        # Round-off floor: Kleinman's steps shrink quadratically, so a step that no longer shrinks once it is
+        # below sqrt(tol) (relative) means the iterates sit at the accuracy the data and arithmetic allow.
+        if k >= 2 and dP >= history[-2].dP and dP < np.sqrt(tol) * max(1.0, P_norm):
             converged = True
             break
         P_prev = P

@@ -129,3 +129,15 @@ def test_does_not_mutate_k0(simulate):
     K0 = np.array([[4.0, -1.0]])
     kleinman_offpolicy(data, Q2, R1, K0)
     assert_allclose(K0, [[4.0, -1.0]], rtol=0, atol=0)
+
+
+def test_round_off_floor_counts_as_converged(simulate):
+    """A tolerance below what arithmetic allows stops at the floor (steps stop shrinking), not at max_iter."""
+    traj = _record(simulate)
+    data = build_data_matrices(traj.t, traj.x, traj.u, interval=0.1)
+    res = kleinman_offpolicy(data, Q2, R1, np.zeros((1, 2)), tol=1e-30, max_iter=50)
+    assert res.converged and res.n_iter < 50
+    last, before = res.history[-1], res.history[-2]
+    assert last.dP >= before.dP  # the rule that stopped it
+    P_are = scipy.linalg.solve_continuous_are(A_STABLE, B_STABLE, Q2, R1)
+    assert_allclose(res.P, P_are, rtol=ARE_RTOL)
