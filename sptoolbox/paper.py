@@ -1,0 +1,143 @@
+"""The paper's Section 7 experiments, each a function returning its numbers beside the published ones.
+
+Mukherjee, Bai & Chakrabortty, "Reduced-Dimensional Reinforcement Learning Control using Singular Perturbation
+Approximations", Section 7. Where the paper's inputs are unpublished (exploration signals, network weights, K0)
+the functions say what they use instead.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["PAPER", "section_7_1", "table_1", "section_7_2"]
+
+#: Published numbers (Section 7, Tables 1 and 2).
+PAPER: dict[str, Any] = {
+    "7.1": {"K": [[3.80, 1.38]], "J": 7.72, "Kbar": [[3.1623, 1.9962]], "Jbar": 7.2950,
+            "network_slow_eigenvalues": [0.0, -0.128, -0.195, -0.196, -0.2638],
+            "network_slow_poles_Q10": [-3.14, -3.18, -3.17, -3.15, -3.16]},
+    "table_1": {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 72.19, "reduced": 1.34},
+                "interval_s": 0.01},
+    "7.2": {"K_alpha": [3.139, 3.195, 3.130, 3.187, 3.173], "Kbar_alpha": 3.1623, "exploration_s": 0.2},
+}
+
+
+def section_7_1(*, eps: float = 0.01, seed: int = 0) -> dict[str, Any]:
+    """Section 7.1, the Chow-Kokotovic plant: Kbar, Jbar, the learned slow gain and its cost on the full plant.
+
+    Returns
+    -------
+    dict
+        ``Kbar``, ``Jbar``, ``J_Kbar_on_full``, ``K_learned``, ``K_rel_gap``, ``J_learned_on_full``,
+        ``J_paper_K_on_full`` (the paper's K on the exact full plant), ``paper``.
+    """
+    from .models import load_model
+    from .reference import slow_gain_cost, slow_lqr
+    from .workflow import LearningSettings, run_learning
+
+    plant = load_model("chow-kokotovic", eps=eps)
+    s, d = plant.system, plant.design
+    ideal = slow_lqr(s, d.Q, d.R, y0=s.T @ d.x0)
+    run = run_learning(plant, "slow", LearningSettings(seed=seed))
+    return {
+        "eps": eps,
+        "Kbar": ideal.K.tolist(),
+        "Jbar": ideal.J,
+        "J_Kbar_on_full": slow_gain_cost(s, ideal.K, d.Q, d.R, x0=d.x0),
+        "K_learned": run.learner.K_.tolist(),
+        "K_rel_gap": run.K_rel_gap,
+        "J_learned_on_full": run.J_on_full,
+        "J_paper_K_on_full": slow_gain_cost(s, PAPER["7.1"]["K"], d.Q, d.R, x0=d.x0),
+        "paper": PAPER["7.1"],
+    }
+
+
+def table_1(*, seed: int = 0, n_intervals: int = 1900) -> dict[str, Any]:
+    """Table 1 on ``network25``: full-state vs reduced (centralized) design, learning time and CPU time.
+
+    "Minimum learning time" is the fewest intervals the rank condition allows times ``T = 0.01 s``: our
+    parametrization needs ``n(n+1)/2 + n m`` intervals (950 full, 40 reduced) where the paper counts ``3 n^2``
+    (1,875 and 75). CPU times are this toolbox's (simulate and learn, one run each, same number of intervals and
+    the same exploration design rule for both), not the paper's MATLAB.
+
+    Returns
+    -------
+    dict
+        Per design (``full``, ``reduced``): ``unknowns``, ``min_learning_time_s``, ``cpu_s`` (simulate + learn),
+        ``learn_s``, ``K_rel_gap``, ``stable``; the published numbers under ``paper``.
+    """
+    from .models import load_model
+    from .network_workflow import run_network_learning
+    from .workflow import LearningSettings
+
+    plant = load_model("network25")
+    T = PAPER["table_1"]["interval_s"]
+    out: dict[str, Any] = {"paper": PAPER["table_1"], "n_intervals": n_intervals}
+    for name, learner in (("full", "full"), ("reduced", "central")):
+        c0 = time.process_time()
+        run = run_network_learning(plant, learner, LearningSettings(n_intervals=n_intervals, seed=seed))
+        cpu = time.process_time() - c0
+        out[name] = {
+            "unknowns": int(run.learner.unknowns_),
+            "min_learning_time_s": run.learner.unknowns_ * T,
+            "cpu_s": cpu,
+            "learn_s": run.timings["learn_s"],
+            "K_rel_gap": run.K_rel_gap,
+            "stable": run.stable,
+        }
+    out["slow_poles_Q10"] = _central_slow_poles(plant)
+    return out
+
+
+def _central_slow_poles(plant: Any) -> list[float]:
+    from .reference import central_reference
+
+    poles = central_reference(plant.network, plant.design.Q, plant.design.R).poles
+    return sorted(float(p.real) for p in poles)
+
+
+def section_7_2(*, seed: int = 0) -> dict[str, Any]:
+    """Section 7.2, the cluster-wise decentralized design (Algorithm 3) on ``network25``.
+
+    Returns
+    -------
+    dict
+        ``K_alpha`` learned per cluster on the actual (coupled) network, their gap to the decoupled
+        ``Kbar^alpha = sqrt(10)`` and to the best block-diagonal gain for the full network cost
+        (``K_alpha_structured``, CasADi + IPOPT), the costs, and ``K_alpha_decoupled``: the same learner on the
+        network with its inter-cluster couplings removed (the paper's "ideal decoupled clusters"), where
+        ``Kbar^alpha`` is exact.
+    """
+    from .models import NetworkPlant, load_model
+    from .models._network import ClusteredNetwork
+    from .network_workflow import run_network_learning
+    from .workflow import LearningSettings
+
+    plant = load_model("network25")
+    run = run_network_learning(plant, "decentral", LearningSettings(seed=seed))
+    d = run.to_dict()
+    net = plant.network
+    internal = np.array([e for e in net.edges if net.cluster_of[int(e[0])] == net.cluster_of[int(e[1])]])
+    # A chain of negligible links keeps the network connected while the clusters' dynamics decouple.
+    heads = [c[0] for c in net.clusters]
+    links = [[heads[a], heads[a + 1], 1e-9] for a in range(len(heads) - 1)]
+    decoupled = NetworkPlant(network=ClusteredNetwork(net.clusters, np.vstack([internal, links])),
+                             design=plant.design, name="network25-decoupled")
+    ideal = run_network_learning(decoupled, "decentral", LearningSettings(seed=seed))
+    structured = d["reference"].get("structured", {})
+    return {
+        "K_alpha": [g[0][0] for g in d["gains"]],
+        "Kbar_alpha": float(np.sqrt(10.0)),
+        "K_rel_gap_decoupled": run.K_rel_gap,
+        "K_alpha_structured": None if structured.get("K") is None else list(np.diag(structured["K"])),
+        "K_rel_gap_structured": structured.get("K_rel"),
+        "J_learned": run.J_on_full,
+        "J_Kbar_alpha": run.J_reference,
+        "J_structured": structured.get("J"),
+        "K_alpha_decoupled": [float(g[0, 0]) for g in ideal.learner.gains_],
+        "exploration_s": run.learner.exploration_time_,
+        "paper": PAPER["7.2"],
+    }
