@@ -55,18 +55,10 @@ def second_order_lag_eps_star(k: float) -> float:
 
 
 def random_plant(rng: np.random.Generator, r: int, nf: int, m: int, eps: float) -> SingularlyPerturbedSystem:
-    """A random SP system with a comfortably Hurwitz fast block."""
-    A22 = rng.normal(size=(nf, nf))
-    A22 -= (np.max(np.linalg.eigvals(A22).real) + 0.5 + rng.uniform()) * np.eye(nf)
-    return SingularlyPerturbedSystem(
-        A11=rng.normal(size=(r, r)),
-        A12=rng.normal(size=(r, nf)),
-        A21=rng.normal(size=(nf, r)),
-        A22=A22,
-        B1=rng.normal(size=(r, m)),
-        B2=rng.normal(size=(nf, m)),
-        eps=eps,
-    )
+    """A random SP system with a comfortably Hurwitz fast block (the suite's shared generator)."""
+    from tests.conftest import random_sp_system
+
+    return random_sp_system(rng, r, nf, m, eps)
 
 
 def slow_lqr_gain(system: SingularlyPerturbedSystem, q: float) -> np.ndarray:
