@@ -21,9 +21,6 @@ from ._weights import validate_weights
 
 __all__ = ["OffPolicyADP", "SlowStateADP", "FullStateADP"]
 
-# Above this condition number of [I_sym, I_yu] the regression amplifies data errors beyond usefulness.
-_ILL_CONDITIONED = 1e6
-
 _FITTED = frozenset(
     {
         "K_",
@@ -148,6 +145,11 @@ class OffPolicyADP:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items() if k in ("Q", "R", "interval"))
         return f"{type(self).__name__}({params})"
 
+    @property
+    def condition_(self) -> float:
+        """Condition number of the column-normalized ``[I_sym, I_yu]`` (computed on first access)."""
+        return self._data.condition
+
     def _check_stopping_rule(self) -> None:
         if not (isinstance(self.tol, numbers.Real) and self.tol > 0):
             raise ValueError(f"tol must be a positive number; got {self.tol!r}")
@@ -205,7 +207,7 @@ class OffPolicyADP:
                 stacklevel=2,
             )
 
-        if data.condition > _ILL_CONDITIONED:
+        if not data.well_conditioned:
             warnings.warn(
                 f"{type(self).__name__}: the data matrix is ill-conditioned (condition {data.condition:.3g}): the "
                 "learned gain may be far from the optimum; explore longer or with more bandwidth",
@@ -220,7 +222,7 @@ class OffPolicyADP:
         self.n_samples_ = data.n_intervals
         self.unknowns_ = data.unknowns
         self.rank_ = data.rank
-        self.condition_ = data.condition
+        self._data = data  # condition_ is computed from it on first access
         self.exploration_time_ = data.exploration_time
         self.interval_ = data.interval
         self.learn_time_ = time.perf_counter() - start

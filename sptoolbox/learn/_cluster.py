@@ -213,6 +213,11 @@ class DecentralizedClusterADP(ClusterADP):
 
     _fitted_attrs = OffPolicyADP._fitted_attrs | {"gains_", "n_iter_per_cluster_"}
 
+    @property
+    def condition_(self) -> float:
+        """Largest condition number over the clusters (computed on first access)."""
+        return max(d.condition for d in self._datas)
+
     @staticmethod
     def _per_cluster(value: Any, r: int, name: str) -> list[Any]:
         """A single weight (scalar or 2-D) for every cluster, or a list of r of them (1-D or 3-D overall)."""
@@ -277,7 +282,7 @@ class DecentralizedClusterADP(ClusterADP):
         self.n_samples_ = datas[0].n_intervals
         self.unknowns_ = datas[0].unknowns
         self.rank_ = min(d.rank for d in datas)
-        self.condition_ = max(d.condition for d in datas)
+        self._datas = datas
         self.exploration_time_ = datas[0].exploration_time
         self.interval_ = datas[0].interval
         self.learn_time_ = time.perf_counter() - start

@@ -53,7 +53,11 @@ class DataMatrices:
     gram : ndarray of shape (n_features, n_features)
         ``Z'Z`` for ``Z = [delta_sym, I_sym, I_yu]``, formed once: everything the iteration needs from the data.
     condition : float
-        Its 2-norm condition number (``inf`` when rank-deficient).
+        Its 2-norm condition number (``inf`` when rank-deficient). For well-conditioned data (full rank proven by a
+        Cholesky factorization of the normalized Gram matrix with reciprocal condition above 1e-12) it is computed
+        on first access, since learning does not need it; otherwise the SVD of the data gave it already.
+    well_conditioned : bool
+        Full rank with a condition number below about 1e6 (decided when the matrices are built).
     n_signal, n_inputs : int
         Signal columns ``r`` and input columns ``m``.
     signal_name : str
@@ -70,15 +74,27 @@ class DataMatrices:
     t_start: float
     t_end: float
     rank: int
-    condition: float
     n_signal: int
     n_inputs: int
     signal_name: str = "y"
     gram: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    well_conditioned: bool = True
+    _condition: float | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.gram is None:
             object.__setattr__(self, "gram", _gram(self.Z))
+
+    @property
+    def condition(self) -> float:
+        """2-norm condition number of the column-normalized ``[I_sym, I_yu]`` (computed once, on demand)."""
+        if self._condition is None:
+            s = self.n_sym
+            cond = _gram_condition(self.gram[s:, s:])
+            if cond is None:  # the Gram cannot resolve it: the data decide
+                _, cond = _numerical_rank(self.Z[:, s:])
+            object.__setattr__(self, "_condition", cond)
+        return float(self._condition)
 
     @property
     def n_intervals(self) -> int:
@@ -266,17 +282,32 @@ def _gram_condition(gram: np.ndarray) -> float | None:
     return float(np.sqrt(hi / lo))
 
 
-def _numerical_rank(M: np.ndarray, gram: np.ndarray | None = None) -> tuple[int, float]:
-    """Rank and condition number of M after scaling every column to unit norm.
+def _full_rank_by_cholesky(gram: np.ndarray) -> bool:
+    """Whether the normalized Gram matrix is safely positive definite: Cholesky succeeds and LAPACK's reciprocal
+    condition estimate is at least 1e-12, i.e. the data have full rank with a condition below about 1e6."""
+    import scipy.linalg
+    import scipy.linalg.lapack
+
+    d = np.sqrt(np.diag(gram))
+    if not np.all(d > 0):
+        return False
+    Gn = gram / np.outer(d, d)
+    anorm = float(np.linalg.norm(Gn, 1))
+    try:
+        U = scipy.linalg.cholesky(Gn, lower=False, overwrite_a=True, check_finite=False)
+    except np.linalg.LinAlgError:
+        return False
+    rcond, info = scipy.linalg.lapack.dpocon(U, anorm, uplo="U")
+    return info == 0 and rcond >= 1.0 / _GRAM_COND_MAX**2
+
+
+def _numerical_rank(M: np.ndarray) -> tuple[int, float]:
+    """Rank and condition number of M after scaling every column to unit norm, from its SVD.
 
     Column scaling makes the rank decision independent of the units of y and u (numpy's default relative
-    threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data are decided from the
-    (normalized) Gram matrix ``M'M`` when it is given (:func:`_gram_condition`), cheaper than an SVD of ``M``.
+    threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data never get here: their full
+    rank is proven by :func:`_full_rank_by_cholesky` on the Gram matrix, which is much cheaper.
     """
-    if gram is not None and M.shape[0] >= M.shape[1]:
-        cond = _gram_condition(gram)
-        if cond is not None:
-            return M.shape[1], cond
     norms = np.linalg.norm(M, axis=0)
     Mn = M / np.where(norms > 0, norms, 1.0)
     s = np.linalg.svd(Mn, compute_uv=False)
@@ -409,7 +440,11 @@ def build_data_matrices(
     Z = np.empty((n_int, 2 * n_sym + r * m), order="F")
     Z[:, :n_sym], Z[:, n_sym : 2 * n_sym], Z[:, 2 * n_sym :] = delta_sym, I_sym, I_yu
     gram = _gram(Z)
-    rank, condition = _numerical_rank(Z[:, n_sym:], gram[n_sym:, n_sym:])
+    if Z.shape[0] >= Z.shape[1] - n_sym and _full_rank_by_cholesky(gram[n_sym:, n_sym:]):
+        rank, condition, well_conditioned = unknowns, None, True  # the condition number waits until asked for
+    else:
+        rank, condition = _numerical_rank(Z[:, n_sym:])
+        well_conditioned = rank == unknowns and condition <= _GRAM_COND_MAX
     if check_rank and rank < unknowns:
         duration = n_int * interval
         used = slice(i0, ends[-1] + 1)
@@ -451,7 +486,8 @@ def build_data_matrices(
         t_start=float(t_arr[i0]),
         t_end=float(t_arr[ends[-1]]),
         rank=rank,
-        condition=condition,
+        well_conditioned=well_conditioned,
+        _condition=condition,
         n_signal=r,
         n_inputs=m,
         gram=gram,
