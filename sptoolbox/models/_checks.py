@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DimensionError, ModelError
+from ..errors import DimensionError, ModelError, ModelFileError
 
 
 def as_matrix(value: Any, name: str) -> np.ndarray:
@@ -145,3 +145,31 @@ def is_hurwitz(A: np.ndarray, margin: float | None = None) -> bool:
         margin = hurwitz_margin(A)
     scale = max(1.0, float(np.linalg.norm(A, 1))) if A.size else 1.0
     return bool(margin < -HURWITZ_RTOL * scale)
+
+
+def check_model_table(
+    data: dict[str, Any],
+    source: str,
+    kind: str,
+    allowed: set[str],
+    required: set[str],
+    design_keys: tuple[str, ...],
+) -> dict[str, Any]:
+    """Top-level checks every model-file kind shares; returns the raw ``[design]`` table.
+
+    Unknown keys, missing keys, non-string ``name``/``description`` and a ``design`` that is not a table each
+    raise :class:`ModelFileError` with a message starting with ``source``.
+    """
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ModelFileError(f"{source}: unknown key(s) {unknown} for kind {kind!r}; allowed: {sorted(allowed)}")
+    missing = sorted(required - set(data))
+    if missing:
+        raise ModelFileError(f"{source}: missing key(s) {missing} for kind {kind!r}")
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise ModelFileError(f"{source}: {key} must be a string; found {type(data[key]).__name__}")
+    design_raw = data.get("design", {})
+    if not isinstance(design_raw, dict):
+        raise ModelFileError(f"{source}: design must be a table of {', '.join(design_keys)}")
+    return design_raw

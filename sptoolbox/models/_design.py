@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -49,11 +49,13 @@ class Design:
     K0_full: np.ndarray | None
     defaults: tuple[str, ...] = ()
 
+    KEYS: ClassVar[tuple[str, ...]] = ("Q", "R", "x0", "K0", "Q_full", "R_full", "K0_full")
+
     @classmethod
     def build(cls, n_slow: int, n_states: int, n_inputs: int, **values: Any) -> Design:
         """Validate raw design values (scalars, nested lists or arrays) against the plant sizes."""
         r, n, m = n_slow, n_states, n_inputs
-        allowed = {"Q", "R", "x0", "K0", "Q_full", "R_full", "K0_full"}
+        allowed = set(cls.KEYS)
         unknown = sorted(set(values) - allowed)
         if unknown:
             raise ModelError(f"unknown design key(s) {unknown}; expected some of {sorted(allowed)}")
@@ -97,7 +99,7 @@ class Design:
     def to_dict(self, *, include_defaults: bool = False) -> dict[str, Any]:
         """Nested-list form of the fields (``None`` fields and, by default, defaulted fields omitted)."""
         out: dict[str, Any] = {}
-        for f in ("Q", "R", "x0", "K0", "Q_full", "R_full", "K0_full"):
+        for f in self.KEYS:
             val = getattr(self, f)
             if val is None or (f in self.defaults and not include_defaults):
                 continue

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError, ModelFileError, SptoolboxError
-from ._checks import as_matrix
+from ._checks import as_matrix, check_model_table
 from ._decompose import decompose
 from ._design import Design, Plant
 from ._network import NetworkPlant, network25_model, network_to_dict, parse_network
@@ -110,20 +110,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         )
     required = _SP_KEYS if kind == "singularly_perturbed" else _LTI_KEYS
     allowed = required | _COMMON | _OPTIONAL[kind]
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ModelFileError(
-            f"{source}: unknown key(s) {unknown} for kind {kind!r}; allowed: {sorted(allowed)}"
-        )
-    missing = sorted(required - set(data))
-    if missing:
-        raise ModelFileError(f"{source}: missing key(s) {missing} for kind {kind!r}")
-    for key in ("name", "description"):
-        if key in data and not isinstance(data[key], str):
-            raise ModelFileError(f"{source}: {key} must be a string; found {type(data[key]).__name__}")
-    design_raw = data.get("design", {})
-    if not isinstance(design_raw, dict):
-        raise ModelFileError(f"{source}: design must be a table of Q, R, x0, K0, Q_full, R_full, K0_full")
+    design_raw = check_model_table(data, source, kind, allowed, required, Design.KEYS)
     name = data.get("name") or Path(source).stem
     try:
         decomposition = None

@@ -31,7 +31,7 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from ..errors import AssumptionError, DimensionError, ModelError, ModelFileError, SptoolboxError
-from ._checks import as_matrix, as_vector, check_shape, check_square, weight_matrix
+from ._checks import as_matrix, as_vector, check_model_table, check_shape, check_square, weight_matrix
 from ._decompose import SPDecomposition, decompose
 from ._lti import LTISystem
 from ._sp import check_eps
@@ -1137,20 +1137,7 @@ def parse_network(data: dict[str, Any], *, source: str = "<dict>", eps: float | 
     kind = data.get("kind", "clustered_network")
     if kind != "clustered_network":
         raise ModelFileError(f"{source}: parse_network reads kind 'clustered_network'; found {kind!r}")
-    unknown = sorted(set(data) - _NETWORK_KEYS)
-    if unknown:
-        raise ModelFileError(
-            f"{source}: unknown key(s) {unknown} for kind 'clustered_network'; allowed: {sorted(_NETWORK_KEYS)}"
-        )
-    missing = sorted(_NETWORK_REQUIRED - set(data))
-    if missing:
-        raise ModelFileError(f"{source}: missing key(s) {missing} for kind 'clustered_network'")
-    for key in ("name", "description"):
-        if key in data and not isinstance(data[key], str):
-            raise ModelFileError(f"{source}: {key} must be a string; found {type(data[key]).__name__}")
-    design_raw = data.get("design", {})
-    if not isinstance(design_raw, dict):
-        raise ModelFileError(f"{source}: design must be a table of {', '.join(NetworkDesign.KEYS)}")
+    design_raw = check_model_table(data, source, kind, _NETWORK_KEYS, _NETWORK_REQUIRED, NetworkDesign.KEYS)
     try:
         override = eps if eps is not None else data.get("eps")
         network = ClusteredNetwork(
