@@ -98,10 +98,7 @@ def sp_problem(plant: Any, learner: str, settings: Any = None) -> Problem:
 
 
 def unstable_two_input_plant() -> Any:
-    """Unstable slow mode, two inputs, learned under a stabilizing K0.
-
-    A copy of ``tests/test_workflow.py::unstable_two_input_plant`` (the test module is not importable from here).
-    """
+    """Unstable slow mode, two inputs, learned under a stabilizing K0 (also used by ``tests/test_workflow.py``)."""
     from sptoolbox.models import Design, Plant, SingularlyPerturbedSystem
     from sptoolbox.reference import slow_lqr
 

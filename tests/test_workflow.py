@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+# The benchmark suite's plant with an unstable slow mode and two inputs (one definition for both).
+from benchmarks.chow_kokotovic import unstable_two_input_plant
 from sptoolbox.errors import AssumptionError, DataError
-from sptoolbox.models import Design, Plant, SingularlyPerturbedSystem, load_model
-from sptoolbox.reference import slow_lqr
+from sptoolbox.models import Design, load_model
 from sptoolbox.workflow import LearningSettings, exploration_band, learn_from_data, run_learning
 
 
@@ -39,23 +40,6 @@ def test_full_learner_matches_full_lqr(chow_kokotovic):
     run = run_learning(chow_kokotovic, "full")
     assert run.K_rel_gap <= 1e-4
     assert run.learner.unknowns_ == 4 * 5 // 2 + 4
-
-
-def unstable_two_input_plant() -> Plant:
-    """A plant never shown to the learner code: unstable slow mode, two inputs, stabilized by K0."""
-    s = SingularlyPerturbedSystem(
-        A11=[[0.3, 1.0], [0.0, -0.5]],
-        A12=[[0.2, 0.0], [0.1, 0.4]],
-        A21=[[0.5, 0.0], [0.0, 0.3]],
-        A22=[[-1.0, 0.3], [0.0, -2.0]],
-        B1=[[1.0, 0.0], [0.0, 1.0]],
-        B2=[[0.5, 0.0], [0.0, 1.0]],
-        eps=0.01,
-    )
-    # K0 from a crude model-based design (the learner is told K0, never the model).
-    K0 = slow_lqr(s, 1.0, 1.0).K
-    return Plant(system=s, design=Design.build(2, 4, 2, Q=np.diag([5.0, 2.0]), R=np.eye(2), K0=K0,
-                                               x0=[1.0, -1.0, 0.0, 0.0]), name="unstable-two-input")
 
 
 def test_unstable_two_input_plant_learned_under_k0():
