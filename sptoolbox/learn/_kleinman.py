@@ -117,25 +117,37 @@ def _sym_coefficients(M: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarr
     return c
 
 
-def _coupling_adjoint(M: np.ndarray, V: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarray:
+def _vech_index(r: int) -> np.ndarray:
+    """``idx[a, b]``: position of the monomial ``y_min(a,b) y_max(a,b)`` in the vech order of ``np.triu_indices``."""
+    iu, ju = np.triu_indices(r)
+    idx = np.empty((r, r), dtype=np.intp)
+    idx[iu, ju] = np.arange(iu.size)
+    idx[ju, iu] = idx[iu, ju]
+    return idx
+
+
+def _coupling_adjoint(M: np.ndarray, V: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """``C' V`` for the coupling ``C vec(X) = c(M X)`` with ``M = K_k' R`` (r, m), ``X`` (m, r), vec column-major.
 
     ``c(M X)_ab = (M X)_ab + (M X)_ba`` (once on the diagonal), so ``<C vec X, w> = <M' W, X>`` with ``W`` the
-    symmetric matrix holding ``w_ab`` in both ``(a, b)`` and ``(b, a)``: ``C' w = vec(M' W)``. Applied to every
-    column of ``V`` (s, p) with one batched product, this costs O(p m r^2) and never forms ``C`` (s, r m).
+    symmetric matrix holding ``w_ab`` in both ``(a, b)`` and ``(b, a)``: ``C' w = vec(M' W)``. For every column
+    of ``V`` (s, p) at once: one gather builds the stack ``W[a, :, :]`` (r, r, p) and one batched product
+    ``M' W[a]`` gives row block ``a`` of the result. O(p m r^2), ``C`` (s, r m) is never formed.
+
+    Parameters
+    ----------
+    M : ndarray of shape (r, m)
+    V : ndarray of shape (s, p)
+    idx : ndarray of shape (r, r)
+        :func:`_vech_index` of ``r``.
 
     Returns
     -------
     ndarray of shape (r m, p)
+        Row ``a m + j``: the column-major vec of each (m, r) block ``M' W_b``.
     """
     r, m = M.shape
-    p = V.shape[1]
-    # All p symmetric matrices side by side, [W_1 ... W_p] (r, p r), so that one GEMM forms every M' W_b.
-    W = np.empty((r, p, r))
-    W[iu, :, ju] = V
-    W[ju, :, iu] = V
-    MW = (M.T @ W.reshape(r, p * r)).reshape(m, p, r)  # MW[j, b, a] = (M' W_b)[j, a]
-    return MW.transpose(2, 0, 1).reshape(r * m, p)  # row a m + j: column-major vec of each (m, r) block
+    return (M.T @ np.take(V, idx, axis=0)).reshape(r * m, V.shape[1])
 
 
 def _times_kron_R(X: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -222,6 +234,7 @@ def kleinman_offpolicy(
     s, rm = data.n_sym, r * m
     unknowns = s + rm
     iu, ju = np.triu_indices(r)
+    idx = _vech_index(r)
     offdiag = iu != ju
     c_off = np.where(offdiag, 2.0, 1.0)  # vech coefficients of P in y'P y
 
@@ -250,18 +263,26 @@ def kleinman_offpolicy(
         if not (np.all(np.isfinite(KR)) and np.all(np.isfinite(q))):
             raise ConvergenceError(f"iteration {k}: the gain K_{k} is not finite; the iteration diverged", history)
         # C_K = c(K_k' R X) as a matrix acting on vec X is only ever applied through its adjoint.
-        GSS_C = _coupling_adjoint(KR, G_SS, iu, ju).T  # G_SS C_K, (s, rm)
-        N12 = -2.0 * (_coupling_adjoint(KR, G_DS.T, iu, ju).T + G_DE)
-        CtGSE = _coupling_adjoint(KR, G_SE, iu, ju)
-        N22 = 4.0 * (_coupling_adjoint(KR, GSS_C, iu, ju) + CtGSE + CtGSE.T + G_EE)
-        N = np.block([[G_DD, N12], [N12.T, N22]])
+        GSS_C = _coupling_adjoint(KR, G_SS, idx).T  # G_SS C_K, (s, rm)
+        N12 = -2.0 * (_coupling_adjoint(KR, G_DS.T, idx).T + G_DE)
+        CtGSE = _coupling_adjoint(KR, G_SE, idx)
+        # The normal matrix is assembled in one buffer (the solve overwrites it with its factor).
+        N = np.empty(system_shape)
+        N[:s, :s] = G_DD
+        N[:s, s:] = N12
+        N[s:, :s] = N12.T
+        N22 = N[s:, s:]
+        np.add(_coupling_adjoint(KR, GSS_C, idx), G_EE, out=N22)
+        N22 += CtGSE
+        N22 += CtGSE.T
+        N22 *= 4.0
         GSS_q = G_SS @ q
-        rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], iu, ju)[:, 0] + G_SE.T @ q)])
+        rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], idx)[:, 0] + G_SE.T @ q)])
         phi2 = float(q @ GSS_q)  # ||Phi_k||^2
 
         theta = _solve_normal(N, rhs)
         if theta is None:
-            C_K = _coupling_adjoint(KR, np.eye(s), iu, ju).T  # dense (s, rm), only on this slow path
+            C_K = _coupling_adjoint(KR, np.eye(s), idx).T  # dense (s, rm), only on this slow path
             theta = _solve_qr(data, fallback, C_K, np.kron(np.eye(r), R), q, c_off, k, unknowns)
         # The residual from the data themselves (three matrix-vector products): through the Gram blocks it
         # would cancel to round-off exactly when it is small, which is when it is worth reporting.
@@ -352,22 +373,29 @@ _RCOND_MIN = 1e-12
 
 
 def _solve_normal(N: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
-    """Solve the normal equations by Cholesky after symmetric equilibration; None if ill-conditioned."""
+    """Solve the normal equations by Cholesky after symmetric equilibration; None if ill-conditioned.
+
+    ``N`` (symmetric, C-ordered) is overwritten. LAPACK is called on ``N.T``, the same symmetric matrix in
+    Fortran order, so no copy is made (scipy's ``cho_factor`` copies a C-ordered array and cleans the other
+    triangle: about 1.7x the time of the factorization itself at 950 unknowns).
+    """
     d = np.sqrt(np.diag(N))
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         return None
     inv_d = 1.0 / d
-    Ns = N * inv_d[:, None]
-    Ns *= inv_d[None, :]
-    anorm = float(np.linalg.norm(Ns, 1))  # before the factorization overwrites Ns
-    try:
-        cf = scipy.linalg.cho_factor(Ns, lower=False, overwrite_a=True, check_finite=False)
-    except np.linalg.LinAlgError:
+    N *= inv_d[:, None]
+    N *= inv_d[None, :]
+    anorm = float(np.abs(N).sum(axis=0).max())  # 1-norm, before the factorization overwrites N
+    c, info = scipy.linalg.lapack.dpotrf(N.T, lower=1, clean=0, overwrite_a=1)
+    if info != 0:
         return None
-    rcond, info = scipy.linalg.lapack.dpocon(cf[0], anorm, uplo="U")
+    rcond, info = scipy.linalg.lapack.dpocon(c, anorm, uplo="L")
     if info != 0 or not rcond >= _RCOND_MIN:
         return None
-    return scipy.linalg.cho_solve(cf, rhs / d, check_finite=False) / d
+    x, info = scipy.linalg.lapack.dpotrs(c, rhs * inv_d, lower=1)
+    if info != 0:
+        return None
+    return x * inv_d
 
 
 def _solve_qr(
