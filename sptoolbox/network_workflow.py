@@ -30,21 +30,20 @@ def network_band(
 ) -> tuple[float, float]:
     """Default exploration band (rad/s) for a network learner.
 
-    Reduced designs (``central``, ``decentral``) start from :func:`sptoolbox.sim.default_band` of the network's SP
-    form (well below the fast bandwidth, THEORY §3), but their interval integrals must also span the unknowns:
-    about ``hi * duration / pi`` dimensions (THEORY §3, "Rank needs bandwidth"), so the upper edge is raised to
-    ``pi * unknowns / duration`` when that is higher, capped at half the fast bandwidth. The full design needs
-    broadband excitation up to twice the fastest mode.
+    Reduced designs (``central``, ``decentral``) start from :func:`sptoolbox.sim.default_band` of the network
+    (from its sparse spectrum; well below the fast bandwidth, THEORY §3), but their interval integrals must also
+    span the unknowns: about ``hi * duration / pi`` dimensions (THEORY §3, "Rank needs bandwidth"), so the upper
+    edge is raised to ``pi * unknowns / duration`` when that is higher, capped at half the fast bandwidth. The
+    full design needs broadband excitation up to twice the fastest mode.
     """
     from .sim import default_band
 
     net = plant.network
-    sp = net.to_sp().system
-    lo, hi = default_band(sp)
+    lo, hi = default_band(net)
     if learner == "full":
         fastest = float(np.max(np.abs(np.linalg.eigvals(net.full().A))))
         return lo, max(2.0 * fastest, math.pi * unknowns / duration, 2.0 * hi)
-    hi = min(max(hi, math.pi * unknowns / duration), 0.5 * sp.fast_bandwidth)
+    hi = min(max(hi, math.pi * unknowns / duration), 0.5 * net.fast_bandwidth)
     return min(lo, hi / 10.0), hi
 
 
@@ -62,25 +61,32 @@ def _learner_dims(plant: NetworkPlant, learner: NetworkLearner) -> tuple[int, in
 
 def _initial_gains(plant: NetworkPlant, learner: NetworkLearner) -> np.ndarray:
     """Behaviour / initial gain on the learner's signal, checked to stabilize (the model is at hand here)."""
+    from .reference import closed_loop_eigenvalues
+
     net, d = plant.network, plant.design
-    A, B = net.full().A, net.full().B
     if learner == "full":
+        A, B = net.full().A, net.full().B
         K0 = d.K0_full
         if K0 is None and d.K0 is not None:
             K0 = net.M @ d.K0 @ net.T
-        key, Acl = "K0_full", None
+        key = "K0_full"
         if K0 is None:
             K0 = np.zeros((net.n_inputs, net.n_states))
         Acl = A - B @ K0
+        margin = hurwitz_margin(Acl)
+        stable = is_hurwitz(Acl, margin)
     else:
         K0 = d.K0 if d.K0 is not None else np.zeros((net.n_clusters * net.state_dim,) * 2)
         key = "K0"
         if learner == "decentral":
             s = net.state_dim
             K0 = np.zeros_like(K0) + np.kron(np.eye(net.n_clusters), np.ones((s, s))) * K0  # its diagonal blocks
-        Acl = A - B @ net.M @ K0 @ net.T
-    margin = hurwitz_margin(Acl)
-    if not is_hurwitz(Acl, margin):
+        # Through the network's own closed loop: dense eigenvalues for small networks, the rightmost few by
+        # ARPACK on the sparse loop for large ones; the tolerance is judge_network's.
+        lam = closed_loop_eigenvalues(net, K0)
+        margin = float(np.max(lam.real))
+        stable = margin < -HURWITZ_RTOL * max(1.0, float(np.max(np.abs(lam))))
+    if not stable:
         raise AssumptionError(
             f"{key} {'(default zeros) ' if key not in ('K0_full',) and d.K0 is None else ''}does not stabilize the "
             f"network (max Re eig of the closed loop {margin:.4g}; the consensus mode of a Laplacian is at 0): "
@@ -100,7 +106,6 @@ def judge_network(plant: NetworkPlant, learner: NetworkLearner, K: np.ndarray) -
         STRUCTURED_LIMIT,
         best_decentral_gain,
         central_reference,
-        closed_loop_eigenvalues,
         decentral_gain_cost,
         decentral_reference,
         lqr,
@@ -113,17 +118,16 @@ def judge_network(plant: NetworkPlant, learner: NetworkLearner, K: np.ndarray) -
     extra: dict[str, Any] = {}
     if learner == "central":
         ref = central_reference(net, d.Q, d.R).K
-        J = reduced_gain_cost(net, K, d.Q, d.R, x0=d.x0)
+        J, eig = reduced_gain_cost(net, K, d.Q, d.R, x0=d.x0, return_poles=True)
         J_ref = reduced_gain_cost(net, ref, d.Q, d.R, x0=d.x0)
-        eig = closed_loop_eigenvalues(net, K)
     elif learner == "decentral":
         s, r = net.state_dim, net.n_clusters
         blocks = [K[a * s : (a + 1) * s, a * s : (a + 1) * s] for a in range(r)]
         dec = decentral_reference(net, list(d.Q_cluster), list(d.R_cluster))
         ref = dec.K_block
-        J = decentral_gain_cost(net, blocks, list(d.Q_cluster), list(d.R_cluster), x0=d.x0).J
+        cost = decentral_gain_cost(net, blocks, list(d.Q_cluster), list(d.R_cluster), x0=d.x0)
+        J, eig = cost.J, cost.poles
         J_ref = decentral_gain_cost(net, list(dec.K), list(d.Q_cluster), list(d.R_cluster), x0=d.x0).J
-        eig = closed_loop_eigenvalues(net, K)
         if net.n_states <= STRUCTURED_LIMIT:
             opt = best_decentral_gain(net, list(d.Q_cluster), list(d.R_cluster), x0=d.x0)
             extra["structured"] = {
@@ -189,8 +193,7 @@ def run_network_learning(
         warnings.simplefilter("ignore", ExcitationWarning)
         exploration = design_exploration(n_inputs, band=band, n_unknowns=unknowns, duration=duration,
                                          seed=settings.seed)
-    sp = net.to_sp().system
-    discard = settings.discard if settings.discard is not None else 10.0 / sp.fast_bandwidth
+    discard = settings.discard if settings.discard is not None else 10.0 / net.fast_bandwidth
     n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
     A, B = net.full().A, net.full().B
     if learner == "full":
@@ -198,8 +201,10 @@ def run_network_learning(
     else:
         system, measure = LTISystem(A, B @ net.M), net.T
     t0 = time.perf_counter()
+    # The reduced learners read y = T x only: the state is then propagated at interval boundaries alone.
     traj = simulate(system, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
-                    K0=K0, x0=d.x0, measure=measure, noise_std=settings.noise_std, seed=settings.seed)
+                    K0=K0, x0=d.x0, measure=measure, noise_std=settings.noise_std, seed=settings.seed,
+                    record_state=learner == "full")
     t1 = time.perf_counter()
     common = dict(tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval)
     clusters = [list(c) for c in net.clusters]

@@ -140,8 +140,9 @@ class ClusterADP(OffPolicyADP):
     Notes
     -----
     ``fit`` reads ``trajectory.x`` (agent states, N x n s) and ``trajectory.u``: either the reduced input
-    (N x r s) or the agent inputs (N x n s), which must then equal ``M u_tilde``. Fitted attributes as in
-    :class:`OffPolicyADP`; ``K_`` has shape (r s, r s) and the control is ``u = -M K_ T x``.
+    (N x r s) or the agent inputs (N x n s), which must then equal ``M u_tilde``. Data without ``x`` are read as
+    already aggregated: ``trajectory.y`` (N x r s) holds the cluster averages ``T x``, in the cluster order.
+    Fitted attributes as in :class:`OffPolicyADP`; ``K_`` has shape (r s, r s) and the control is ``u = -M K_ T x``.
     """
 
     def __init__(self, *, clusters: Any, state_dim: int | None = None, **kwargs: Any) -> None:
@@ -154,13 +155,34 @@ class ClusterADP(OffPolicyADP):
         return {"clusters": self.clusters, "state_dim": self.state_dim, **super().get_params()}
 
     def _cluster_data(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray], int]:
-        """``(t, y, u_tilde, clusters, s)``: cluster averages and reduced input from agent-level data."""
-        for attr in ("t", "u", "x"):
+        """``(t, y, u_tilde, clusters, s)``: cluster averages and reduced input from agent-level data.
+
+        Without agent states ``x``, the trajectory's ``y`` (r s columns) is taken as the averages the local
+        aggregators already formed.
+        """
+        for attr in ("t", "u"):
             if getattr(trajectory, attr, None) is None:
-                raise DataError(f"{type(self).__name__} needs trajectory.{attr} (agent states x), which is missing")
+                raise DataError(f"{type(self).__name__} needs trajectory.{attr}, which is missing")
         clusters = _check_clusters(self.clusters)
         n = sum(idx.size for idx in clusters)
         t = np.asarray(trajectory.t, dtype=float)
+        if getattr(trajectory, "x", None) is None:
+            if getattr(trajectory, "y", None) is None:
+                raise DataError(
+                    f"{type(self).__name__} needs trajectory.x (agent states) or trajectory.y (the cluster averages "
+                    "of the local aggregators); the data have neither"
+                )
+            y = as_signal(trajectory.y, "y", t.shape[0] if t.ndim == 1 else None)
+            r = len(clusters)
+            s = self.state_dim if self.state_dim is not None else max(1, y.shape[1] // r)
+            if not (isinstance(s, numbers.Integral) and s >= 1):
+                raise ModelError(f"state_dim must be a positive integer; got {s!r}")
+            if y.shape[1] != r * s:
+                raise DataError(
+                    f"y has {y.shape[1]} columns; expected {r * s} cluster averages ({r} clusters x state_dim {s})"
+                )
+            u = as_signal(trajectory.u, "u", y.shape[0])
+            return t, y, _reduced_input(u, clusters, int(s)), clusters, int(s)
         x = as_signal(trajectory.x, "x", t.shape[0] if t.ndim == 1 else None)
         s = _state_dim(x, n, self.state_dim)
         u = as_signal(trajectory.u, "u", x.shape[0])

@@ -661,6 +661,22 @@ class ClusteredNetwork:
             out = out.real
         return out
 
+    @functools.cached_property
+    def fast_bandwidth(self) -> float:
+        """Slowest fast rate in rad/s: ``min |eig(F) - mu_(r+1)|`` over the fast Laplacian modes.
+
+        The fast eigenvalues of ``A = I ⊗ F - Lap ⊗ I`` are ``eig(F) - mu_k``, ``k > r``; with ``F`` marginally
+        stable their modulus grows with ``mu_k``, so the slowest is at ``mu_(r+1)``. It agrees with
+        ``to_sp().system.fast_bandwidth`` (``min |eig(A22)| / eps``) up to O(eps^2) (network25: 18.2217 vs
+        18.2206), and needs only the sparse eigenvalues of :attr:`laplacian_eigenvalues`, so it serves
+        networks too large for the dense SP form.
+        """
+        r = self.n_clusters
+        if r >= self.n_agents:
+            raise ModelError("every cluster has one agent: there are no fast states and no fast bandwidth")
+        mu = float(self.laplacian_eigenvalues[r])
+        return float(np.min(np.abs(np.linalg.eigvals(self.F) - mu)))
+
     @property
     def is_connected(self) -> bool:
         """Whether the whole graph is connected (the paper assumes so; not required here)."""

@@ -13,7 +13,7 @@ Costs need a dense Lyapunov solve on n s states and are refused above :data:`COS
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -120,11 +120,14 @@ class DecentralCost:
         ``J^alpha = int y^alpha' Q^alpha y^alpha + u_tilde^alpha' R^alpha u_tilde^alpha dt``.
     stable : bool
         Whether the full closed loop is Hurwitz.
+    poles : ndarray of shape (n s,) or None
+        Eigenvalues of the full closed loop ``A - B M K T`` (from the decomposition the cost needed).
     """
 
     J: float
     J_cluster: tuple[float, ...]
     stable: bool
+    poles: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -433,10 +436,11 @@ def _quasi_triangular_eigenvalues(S: np.ndarray) -> np.ndarray:
     return out
 
 
-def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) -> np.ndarray | None:
-    """``T P T'`` with ``Acl P + P Acl' + S0 = 0`` (shape (r s, r s)), or ``None`` if ``Acl`` is not Hurwitz.
+def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+    """``(T P T', eig(Acl))`` with ``Acl P + P Acl' + S0 = 0`` (``T P T'`` of shape (r s, r s)).
 
-    The cost of any reduced feedback is ``trace(W T P T')``: one Lyapunov solve serves every weight (all clusters).
+    ``T P T'`` is ``None`` if ``Acl`` is not Hurwitz. The cost of any reduced feedback is ``trace(W T P T')``: one
+    Lyapunov solve serves every weight (all clusters); the eigenvalues come with the decomposition it needs.
     """
     T = network.T
     scale = max(1.0, float(np.abs(Acl).max()))
@@ -444,13 +448,14 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
         # Symmetric closed loop (e.g. F = 0, B = I, equal cluster sizes, symmetric K): eigh is several times faster.
         lam, V = np.linalg.eigh(0.5 * (Acl + Acl.T))
         if lam.max() >= 0:
-            return None
+            return None, lam.astype(complex)
         TV = T @ V
         C = (V.T @ S0 @ V) / -(lam[:, None] + lam[None, :])
-        return TV @ C @ TV.T
+        return TV @ C @ TV.T, lam.astype(complex)
     S, Z = sla.schur(Acl, output="real")
-    if _quasi_triangular_eigenvalues(S).real.max() >= 0:
-        return None
+    lam = _quasi_triangular_eigenvalues(S)
+    if lam.real.max() >= 0:
+        return None, lam
     C = Z.T @ S0 @ Z
     (trsyl,) = sla.get_lapack_funcs(("trsyl",), (S, C))
     Y, sc, info = trsyl(S, S, -C, tranb="T")
@@ -458,12 +463,19 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
         raise ComputationError(f"LAPACK trsyl failed (info = {info})")
     Y = Y * (1.0 / sc)
     TZ = T @ Z
-    return TZ @ Y @ TZ.T
+    return TZ @ Y @ TZ.T, lam
 
 
 def reduced_gain_cost(
-    network: ClusteredNetwork, K: Any, Q: Any = 1.0, R: Any = 1.0, *, x0: Any = None, S0: Any = None
-) -> float:
+    network: ClusteredNetwork,
+    K: Any,
+    Q: Any = 1.0,
+    R: Any = 1.0,
+    *,
+    x0: Any = None,
+    S0: Any = None,
+    return_poles: bool = False,
+) -> float | tuple[float, np.ndarray]:
     """Cost on the full network of the reduced feedback ``u = -M K T x``.
 
     ``J = int y' Q y + u_tilde' R u_tilde dt`` with ``y = T x``, ``u_tilde = -K y``:
@@ -477,11 +489,14 @@ def reduced_gain_cost(
     Q, R : float or array_like of shape (r s, r s)
     x0 : array_like of shape (n s,), optional
     S0 : array_like of shape (n s, n s), optional
+    return_poles : bool, default False
+        Also return the closed-loop eigenvalues, which come free with the Lyapunov solve.
 
     Returns
     -------
-    float
-        ``inf`` when the closed loop is not Hurwitz.
+    float, or (float, ndarray of shape (n s,))
+        ``J`` (``inf`` when the closed loop is not Hurwitz), and with ``return_poles`` the eigenvalues of
+        ``A - B M K T`` sorted by decreasing real part.
     """
     _require_cost_size(network, "reduced_gain_cost")
     rs = network.n_slow
@@ -489,10 +504,9 @@ def reduced_gain_cost(
     Q_ = weight_matrix(Q, rs, "Q", definite=False)
     R_ = weight_matrix(R, rs, "R", definite=True)
     W0 = _initial_covariance(network, x0, S0)
-    Y = _slow_gramian(network, reduced_closed_loop(network, K_), W0)
-    if Y is None:
-        return float("inf")
-    return float(np.sum((Q_ + K_.T @ R_ @ K_) * Y))
+    Y, lam = _slow_gramian(network, reduced_closed_loop(network, K_), W0)
+    J = float("inf") if Y is None else float(np.sum((Q_ + K_.T @ R_ @ K_) * Y))
+    return (J, lam[np.argsort(-lam.real, kind="stable")]) if return_poles else J
 
 
 def decentral_gain_cost(
@@ -527,11 +541,12 @@ def decentral_gain_cost(
     Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
     Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)
     W0 = _initial_covariance(network, x0, S0)
-    Y = _slow_gramian(network, reduced_closed_loop(network, block_diagonal(Ks)), W0)
+    Y, lam = _slow_gramian(network, reduced_closed_loop(network, block_diagonal(Ks)), W0)
+    lam = lam[np.argsort(-lam.real, kind="stable")]
     if Y is None:
-        return DecentralCost(J=float("inf"), J_cluster=tuple([float("inf")] * r), stable=False)
+        return DecentralCost(J=float("inf"), J_cluster=tuple([float("inf")] * r), stable=False, poles=lam)
     Jc = []
     for a in range(r):
         blk = slice(a * s, (a + 1) * s)
         Jc.append(float(np.sum((Qc[a] + Ks[a].T @ Rc[a] @ Ks[a]) * Y[blk, blk])))
-    return DecentralCost(J=float(sum(Jc)), J_cluster=tuple(Jc), stable=True)
+    return DecentralCost(J=float(sum(Jc)), J_cluster=tuple(Jc), stable=True, poles=lam)

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import DimensionError, ModelError
-from ..models import SingularlyPerturbedSystem
+from ..models import ClusteredNetwork, SingularlyPerturbedSystem
 
 __all__ = ["SumOfSinusoids", "ExcitationWarning", "design_exploration", "default_band"]
 
@@ -279,9 +279,9 @@ def design_exploration(
 
 
 def default_band(
-    system: SingularlyPerturbedSystem, *, fast_ratio: float = 20.0, slow_ratio: float = 10.0
+    system: SingularlyPerturbedSystem | ClusteredNetwork, *, fast_ratio: float = 20.0, slow_ratio: float = 10.0
 ) -> tuple[float, float]:
-    """Exploration band for the reduced (slow-state) design of a singularly perturbed plant.
+    """Exploration band for the reduced (slow-state) design of a singularly perturbed plant or a clustered network.
 
     Rule: ``hi = min(fast_bandwidth / fast_ratio, slow_ratio * w_slow)`` and ``lo = hi / 10``, where
     ``fast_bandwidth = min |eig(A22)| / eps`` and ``w_slow = max |eig(As)|`` with
@@ -294,9 +294,13 @@ def default_band(
     frequencies where the slow states barely respond (their amplitude falls like ``1 / w``), which would
     waste excitation and hurt the conditioning of the data matrices.
 
+    For a :class:`~sptoolbox.models.ClusteredNetwork` the same rule uses its spectrum, which needs no dense SP
+    form: ``fast_bandwidth`` is :attr:`ClusteredNetwork.fast_bandwidth` and ``w_slow`` the largest modulus of its
+    slow eigenvalues (both equal to the SP form's up to O(eps^2) and O(eps)).
+
     Parameters
     ----------
-    system : SingularlyPerturbedSystem
+    system : SingularlyPerturbedSystem or ClusteredNetwork
     fast_ratio : float, default 20.0
         How far below the fast bandwidth the band must end.
     slow_ratio : float, default 10.0
@@ -315,11 +319,16 @@ def default_band(
     """
     if not (fast_ratio > 0 and slow_ratio > 0):
         raise ModelError(f"fast_ratio and slow_ratio must be positive; got {fast_ratio!r}, {slow_ratio!r}")
-    if not isinstance(system, SingularlyPerturbedSystem):
-        raise ModelError(f"default_band needs a SingularlyPerturbedSystem; got {type(system).__name__}")
-    hi = system.fast_bandwidth / fast_ratio
-    As = system.slow().A
-    w_slow = float(np.max(np.abs(np.linalg.eigvals(As))))
+    if isinstance(system, ClusteredNetwork):
+        hi = system.fast_bandwidth / fast_ratio
+        w_slow = float(np.max(np.abs(system.slow_eigenvalues())))
+    elif isinstance(system, SingularlyPerturbedSystem):
+        hi = system.fast_bandwidth / fast_ratio
+        w_slow = float(np.max(np.abs(np.linalg.eigvals(system.slow().A))))
+    else:
+        raise ModelError(
+            f"default_band needs a SingularlyPerturbedSystem or a ClusteredNetwork; got {type(system).__name__}"
+        )
     if w_slow > 0:
         hi = min(hi, slow_ratio * w_slow)
     return hi / 10.0, hi

@@ -27,6 +27,7 @@ from ..errors import ComputationError, DimensionError, ModelError
 from ..models import LTISystem, SingularlyPerturbedSystem, from_statespace
 from ..trajectory import Trajectory
 from ._exploration import SumOfSinusoids, _positive_int
+from ._measured import propagate_measured
 
 if TYPE_CHECKING:
     import control
@@ -56,6 +57,7 @@ def simulate(
     noise_std: float = 0.0,
     seed: int | np.random.Generator | None = None,
     discard: float = 0.0,
+    record_state: bool = True,
 ) -> Trajectory:
     """Simulate the plant under ``u = -K0 y_meas + e(t)`` and record a trajectory for learning.
 
@@ -89,12 +91,18 @@ def simulate(
     discard : float, default 0.0
         Seconds simulated before recording starts (not returned), e.g. a few fast time constants so that the
         record starts after the boundary layer. The recorded time stamps are absolute: ``t[0] = discard``.
+    record_state : bool, default True
+        Record the state ``x`` at every sample. With False the trajectory holds ``t``, ``u`` and ``y`` only, and
+        the state is propagated at the interval boundaries alone (``y`` inside an interval follows from the
+        boundary state in closed form): for ``n`` states and ``p << n`` measured signals this is about
+        ``substeps`` times less work and memory, e.g. for the reduced designs of large networks.
 
     Returns
     -------
     Trajectory
         ``n_intervals * substeps + 1`` samples with ``t``, ``u`` (n_samples, n_inputs), ``y``
-        (n_samples, n_measured), ``x`` (n_samples, n_states) and ``interval``.
+        (n_samples, n_measured), ``x`` (n_samples, n_states; ``None`` with ``record_state=False``) and
+        ``interval``.
 
     Raises
     ------
@@ -195,7 +203,7 @@ def simulate(
     dt = interval / substeps
     n_samples = n_intervals * substeps + 1
     # t, x, u and y are held in memory: refuse a record that cannot fit rather than fail half-way.
-    record_bytes = 8 * n_samples * (1 + 2 * n + 2 * m)
+    record_bytes = 8 * n_samples * (1 + (2 * n if record_state else 2 * p) + 2 * m)
     if record_bytes > _MAX_RECORD_BYTES:
         raise ModelError(
             f"a record of {n_samples} samples x {n} states would need about {record_bytes / 1e9:.3g} GB "
@@ -204,40 +212,49 @@ def simulate(
     t = discard + dt * np.arange(n_samples)
     # An unstable loop may overflow before a check sees it: inf/nan then count as a blow-up, not a warning.
     with np.errstate(over="ignore", invalid="ignore"):
+        discretize = _Discretizer(Acl, BH, S)
         if discard > 0:
             # One exact step over the whole lead-in: the exponential is exact for any step length.
-            Phi_d, Gamma_d = _discretize(Acl, BH, S, discard)
+            Phi_d, Gamma_d = discretize(discard)
             x_start = Phi_d @ x_start + Gamma_d @ w0
             if not (np.all(np.isfinite(x_start)) and np.max(np.abs(x_start)) <= _BLOWUP * scale):
                 raise blew_up(f"during the discarded lead-in (by t = {discard:.6g} s)")
 
-        Phi, Gamma = _discretize(Acl, BH, S, dt)
-        # One product gives both the forcing Gamma w_k and the exploration H w_k of each sample. Its rows are
-        # reordered to the [all sines, all cosines] layout of _exostates, which writes contiguous blocks.
-        GH = np.hstack([Gamma.T, H.T])
-        GH = np.vstack([GH[0::2], GH[1::2]])
-        X = np.empty((n_samples, n))
-        E = np.empty((n_samples, m))
-        X[0] = x_start
-        PhiT = Phi.T  # rows are states: X[k + 1] = X[k] @ Phi.T + g_k
-        rows = min(_CHUNK, n_samples)
-        # Rotations by w j dt, j < rows: with them, w on a chunk of the uniform grid follows from w at its
-        # first sample by the angle-addition formulas, a few products instead of one sin/cos per entry.
-        angle = np.outer(dt * np.arange(rows), freq)
-        cos_off, sin_off = np.cos(angle), np.sin(angle)
-        for start in range(0, n_samples, _CHUNK):
-            stop = min(start + _CHUNK, n_samples)
-            W = _exostates(freq, phase, t[start], cos_off[: stop - start], sin_off[: stop - start])
-            F = W @ GH
-            E[start:stop] = F[:, n:]
-            G = F[:, :n]
-            for k in range(start, min(stop, n_samples - 1)):
-                nxt = X[k] @ PhiT
-                nxt += G[k - start]
-                X[k + 1] = nxt
-            _check_rows(X, start, min(stop + 1, n_samples), t, scale, blew_up)
+        if not record_state:
+            Y, E = propagate_measured(
+                discretize, Cm, H, freq, phase, x_start, t, interval=interval,
+                substeps=substeps, n_intervals=n_intervals, scale=scale, blew_up=blew_up,
+            )
+            X = None
+        else:
+            Phi, Gamma = discretize(dt)
+            # One product gives both the forcing Gamma w_k and the exploration H w_k of each sample. Its rows are
+            # reordered to the [all sines, all cosines] layout of _exostates, which writes contiguous blocks.
+            GH = np.hstack([Gamma.T, H.T])
+            GH = np.vstack([GH[0::2], GH[1::2]])
+            X = np.empty((n_samples, n))
+            E = np.empty((n_samples, m))
+            X[0] = x_start
+            PhiT = Phi.T  # rows are states: X[k + 1] = X[k] @ Phi.T + g_k
+            rows = min(_CHUNK, n_samples)
+            # Rotations by w j dt, j < rows: with them, w on a chunk of the uniform grid follows from w at its
+            # first sample by the angle-addition formulas, a few products instead of one sin/cos per entry.
+            angle = np.outer(dt * np.arange(rows), freq)
+            cos_off, sin_off = np.cos(angle), np.sin(angle)
+            for start in range(0, n_samples, _CHUNK):
+                stop = min(start + _CHUNK, n_samples)
+                W = _exostates(freq, phase, t[start], cos_off[: stop - start], sin_off[: stop - start])
+                F = W @ GH
+                E[start:stop] = F[:, n:]
+                G = F[:, :n]
+                for k in range(start, min(stop, n_samples - 1)):
+                    nxt = X[k] @ PhiT
+                    nxt += G[k - start]
+                    X[k + 1] = nxt
+                _check_rows(X, start, min(stop + 1, n_samples), t, scale, blew_up)
 
-    Y = X @ Cm.T
+    if X is not None:
+        Y = X @ Cm.T
     U = E if K is None else E - Y @ K.T
     if noise_std > 0:
         Y = Y + noise_std * np.random.default_rng(seed).standard_normal(Y.shape)
@@ -264,6 +281,56 @@ def _check_rows(
     if np.any(bad):
         k = lo + int(np.flatnonzero(bad)[0])
         raise blew_up(f"at t = {t[k]:.6g} s (|x| > {_BLOWUP:.0e} x initial scale {scale:.3g})")
+
+
+# From this many states on, the forcing block Gamma is computed from the steady-state map of the exosystem (one
+# real Schur form of Acl and one Sylvester solve serve every step length) instead of exponentials of size
+# n + 2c: at n = 1000 with 640 exosystem states that is one n x n exponential instead of four of size 1,500.
+_SYLVESTER_MIN_STATES = 256
+
+
+class _Discretizer:
+    """Exact discretization ``h -> (Phi_h, Gamma_h)`` of ``[[Acl, B H], [0, S]]`` for any step length ``h``.
+
+    Small plants use :func:`_discretize`. From :data:`_SYLVESTER_MIN_STATES` states on, ``Pi`` with
+    ``Acl Pi - Pi S = -B H`` (the steady-state response ``x = Pi w`` to the exosystem) gives
+    ``Gamma_h = Pi expm(S h) - Phi_h Pi``: exact, since ``x - Pi w`` obeys ``x' = Acl x``. ``S`` is already in real
+    Schur form (2 x 2 rotation blocks), so after one real Schur form of ``Acl`` LAPACK ``trsyl`` solves for every
+    sinusoid at once. A Sylvester residual above 1e-9 (``Acl`` nearly resonant with an exploration frequency)
+    falls back to :func:`_discretize`.
+    """
+
+    def __init__(self, Acl: np.ndarray, BH: np.ndarray, S: np.ndarray) -> None:
+        self.Acl, self.BH, self.S = Acl, BH, S
+        self.Pi: np.ndarray | None = None
+        n, q = Acl.shape[0], S.shape[0]
+        if n >= _SYLVESTER_MIN_STATES and q > 0 and np.all(np.isfinite(Acl)):
+            self.Pi = _steady_state_map(Acl, BH, S)
+
+    def __call__(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.Pi is None:
+            return _discretize(self.Acl, self.BH, self.S, h)
+        Phi = scipy.linalg.expm(self.Acl * h)
+        freq = self.S[np.arange(0, self.S.shape[0], 2), np.arange(1, self.S.shape[0], 2)]
+        c, s = np.cos(freq * h), np.sin(freq * h)
+        a, b = self.Pi[:, 0::2], self.Pi[:, 1::2]
+        PiE = np.empty_like(self.Pi)  # Pi expm(S h): each pair rotated by its own angle
+        PiE[:, 0::2] = a * c - b * s
+        PiE[:, 1::2] = a * s + b * c
+        return Phi, PiE - Phi @ self.Pi
+
+
+def _steady_state_map(Acl: np.ndarray, BH: np.ndarray, S: np.ndarray) -> np.ndarray | None:
+    """``Pi`` with ``Acl Pi - Pi S = -B H``, or ``None`` when the solve is not accurate (near resonance)."""
+    T, Z = scipy.linalg.schur(Acl, output="real")
+    (trsyl,) = scipy.linalg.get_lapack_funcs(("trsyl",), (T,))
+    Y, scale, info = trsyl(T, S, -(Z.T @ BH), trana="N", tranb="N", isgn=-1)
+    if info < 0 or not (scale > 0) or not np.all(np.isfinite(Y)):
+        return None
+    Pi = Z @ (Y / scale)
+    residual = np.abs(Acl @ Pi - Pi @ S + BH).max()
+    size = max(float(np.abs(BH).max(initial=0.0)), np.finfo(float).tiny)
+    return Pi if residual <= 1e-9 * size else None
 
 
 def _discretize(Acl: np.ndarray, BH: np.ndarray, S: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

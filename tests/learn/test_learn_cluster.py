@@ -77,6 +77,29 @@ def test_agent_level_inputs_are_reduced(network):
         ClusterADP(**kw).fit(bad)
 
 
+def test_aggregated_data_without_agent_states(network):
+    # The local aggregators' output alone (y = T x, no x): the same data, so the same gain to round-off.
+    from sptoolbox.trajectory import Trajectory
+
+    traj = network["traj"]
+    averaged = Trajectory(t=traj.t, u=traj.u, y=traj.y, interval=traj.interval)
+    kw = dict(clusters=network["clusters"], Q=10.0, R=1.0, K0=network["K0"], discard=1.0)
+    def close(a, b):  # relative to the gain's norm: averaging T x differs from y = T x by round-off only
+        return np.linalg.norm(a - b) <= 1e-9 * np.linalg.norm(b)
+
+    assert close(ClusterADP(**kw).fit(averaged).K_, ClusterADP(**kw).fit(traj).K_)
+    dec = dict(kw, K0=1.0)
+    assert close(DecentralizedClusterADP(**dec).fit(averaged).K_, DecentralizedClusterADP(**dec).fit(traj).K_)
+    wrong = Trajectory(t=traj.t, u=traj.u, y=traj.y[:, :3], interval=traj.interval)
+    with pytest.raises(DataError, match="y has 3 columns; expected 4 cluster averages"):
+        ClusterADP(**kw, state_dim=1).fit(wrong)
+    with pytest.raises(DataError, match="needs trajectory.x .* or trajectory.y"):
+        # Learners take any object with the attributes (duck typing); Trajectory itself refuses this one.
+        from types import SimpleNamespace
+
+        ClusterADP(**kw).fit(SimpleNamespace(t=traj.t, u=traj.u, y=None, x=None, interval=traj.interval))
+
+
 def test_decentralized_gains_near_decoupled_kbar(network):
     # Paper Section 7.2 / THEORY §5: F = 0, B = I, Q = 10, R = 1 gives Kbar^alpha = sqrt(10) for every cluster;
     # issue 5 target: within 5 % (the paper's learned gains are 3.13-3.20).

@@ -132,6 +132,21 @@ def test_costs_match_a_direct_lyapunov_solve(x0_seed):
             assert_allclose(dc.J_cluster[a], expect, **LYAP)
 
 
+def test_costs_return_the_closed_loop_poles():
+    # The eigenvalues come with the decomposition of the Lyapunov solve; they are the closed loop's.
+    for net in (network25(), ClusteredNetwork.random([2, 5, 3], seed=5, shuffle=True)):
+        r = net.n_clusters
+        K = central_reference(net, 10.0 * np.eye(r), np.eye(r)).K
+        J, poles = reduced_gain_cost(net, K, 10.0, 1.0, return_poles=True)
+        assert J == reduced_gain_cost(net, K, 10.0, 1.0)
+        assert_allclose(poles, closed_loop_eigenvalues(net, K), rtol=1e-9, atol=1e-9)
+        Kc = [np.array([[2.0 + a]]) for a in range(r)]
+        dc = decentral_gain_cost(net, Kc, 1.0, 1.0)
+        assert_allclose(dc.poles, closed_loop_eigenvalues(net, block_diagonal(Kc)), rtol=1e-9, atol=1e-9)
+    J, poles = reduced_gain_cost(network25(), -0.1 * np.eye(5), 1.0, 1.0, return_poles=True)
+    assert J == np.inf and poles[0].real > 0
+
+
 def test_unstable_gain_costs_inf():
     net = network25()
     assert reduced_gain_cost(net, -0.1 * np.eye(5), 1.0, 1.0) == np.inf

@@ -226,8 +226,16 @@ class TestDefaultBand:
         assert_allclose(hi, 2 * 0.388774, rtol=1e-5)
 
     def test_needs_an_sp_system(self):
-        with pytest.raises(ModelError, match="needs a SingularlyPerturbedSystem; got LTISystem"):
+        with pytest.raises(ModelError, match="needs a SingularlyPerturbedSystem or a ClusteredNetwork; got LTISystem"):
             default_band(LTISystem([[-1.0]], [[1.0]]))
+
+    def test_network_band_from_its_spectrum_matches_its_sp_form(self):
+        # The network rule needs no dense SP form; its inputs agree with the SP form's to O(eps) (network25).
+        from sptoolbox.models import load_model
+
+        net = load_model("network25").network
+        assert_allclose(net.fast_bandwidth, net.to_sp().system.fast_bandwidth, rtol=1e-3)
+        assert_allclose(default_band(net), default_band(net.to_sp().system), rtol=1e-3)
 
     def test_bad_ratio(self, paper_plant):
         with pytest.raises(ModelError, match="must be positive"):
