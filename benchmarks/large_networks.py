@@ -1,0 +1,117 @@
+"""Large clustered networks (issue 5 and issue 8 targets): 1,000 agents in 20 clusters, centralized reduced and
+cluster-wise decentralized designs, through the toolbox's own network model and workflow pieces.
+
+The network is :meth:`sptoolbox.models.ClusteredNetwork.random` (sparse Laplacian): 20 clusters of 50 scalar agents,
+intra-cluster weights 20..40 on a random spanning tree plus each other pair with probability 0.3, inter-cluster
+weights 0.01..0.05 on a spanning tree of clusters plus sparse extra pairs; seeded, so the same on every machine
+(eps about 8e-4). The phases are the ones :func:`sptoolbox.network_workflow.run_network_learning` runs: the
+exploration through the reduced input ``u = M u_tilde`` recorded as cluster averages only (the state is
+propagated at interval boundaries), the cluster learner, and the certificate (the closed-loop eigenvalues of the
+full 1,000-state loop and the cost of the gain on it, from one Schur form).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ._harness import Problem, case
+
+SEED = 20261212
+SIZES = [50] * 20
+INTERNAL, EXTERNAL, P_INTERNAL = (20.0, 40.0), (0.01, 0.05), 0.3
+N_INTERVALS = 3000  # 30 s of 0.01 s intervals: the 610 unknowns need hi * duration / pi >= 610 (THEORY §3)
+Q_WEIGHT, R_WEIGHT, BEHAVIOUR_GAIN = 10.0, 1.0, 0.5
+
+
+def network1000_plant() -> Any:
+    """The 1,000-agent benchmark network with its design (Q = 10 I, R = I, K0 = 0.5 I on the 20 averages)."""
+    from sptoolbox.models import ClusteredNetwork, NetworkPlant
+    from sptoolbox.models._network import NetworkDesign
+
+    net = ClusteredNetwork.random(SIZES, internal=INTERNAL, external=EXTERNAL, p_internal=P_INTERNAL, seed=SEED)
+    r = net.n_clusters
+    design = NetworkDesign.build(net, Q=Q_WEIGHT * np.eye(r), R=R_WEIGHT * np.eye(r), K0=BEHAVIOUR_GAIN * np.eye(r),
+                                 x0=np.random.default_rng(SEED + 1).standard_normal(net.n_states))
+    return NetworkPlant(network=net, design=design, name="network1000")
+
+
+def _problem(learner: str) -> Problem:
+    from sptoolbox.learn import ClusterADP, DecentralizedClusterADP
+    from sptoolbox.models import LTISystem
+    from sptoolbox.network_workflow import _initial_gains, _learner_dims, network_band
+    from sptoolbox.reference import central_reference, decentral_gain_cost, decentral_reference, reduced_gain_cost
+    from sptoolbox.sim import ExcitationWarning, design_exploration, simulate
+
+    plant = network1000_plant()
+    net, d = plant.network, plant.design
+    _, _, unknowns = _learner_dims(plant, learner)
+    interval = 0.01
+    duration = N_INTERVALS * interval
+    discard = 10.0 / net.fast_bandwidth
+    n_record = N_INTERVALS + int(np.ceil(discard / interval - 1e-9))
+    clusters = [list(c) for c in net.clusters]
+    full = net.full()
+    system = LTISystem(full.A, full.B @ net.M)
+
+    def run_simulation() -> Any:
+        K0 = _initial_gains(plant, learner)  # the behaviour gain is checked to stabilize: part of the phase
+        band = network_band(plant, learner, unknowns=unknowns, duration=duration)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExcitationWarning)
+            e = design_exploration(net.n_clusters, band=band, n_unknowns=unknowns, duration=duration, seed=SEED)
+        return simulate(system, e, n_intervals=n_record, interval=interval, K0=K0, x0=d.x0, measure=net.T,
+                        record_state=False)
+
+    if learner == "central":
+        reference_K = central_reference(net, d.Q, d.R).K
+
+        def learn(traj: Any) -> Any:
+            return ClusterADP(clusters=clusters, Q=d.Q, R=d.R, K0=d.K0, interval=interval, discard=discard).fit(traj)
+
+        def certify(K: np.ndarray) -> dict[str, Any]:
+            J, poles = reduced_gain_cost(net, K, d.Q, d.R, x0=d.x0, return_poles=True)
+            max_re = float(poles[0].real)
+            return {"stable": bool(max_re < 0), "max_real_pole": max_re, "J": J}
+
+        reference = "LQR of the aggregate slow model (20 cluster averages), Q = 10 I, R = I"
+    else:
+        dec = decentral_reference(net, list(d.Q_cluster), list(d.R_cluster))
+        reference_K = dec.K_block
+        K0s = [np.array([[BEHAVIOUR_GAIN]])] * net.n_clusters
+
+        def learn(traj: Any) -> Any:
+            return DecentralizedClusterADP(clusters=clusters, Q=list(d.Q_cluster), R=list(d.R_cluster), K0=K0s,
+                                           interval=interval, discard=discard).fit(traj)
+
+        def certify(K: np.ndarray) -> dict[str, Any]:
+            s = net.state_dim
+            blocks = [K[a * s : (a + 1) * s, a * s : (a + 1) * s] for a in range(net.n_clusters)]
+            cost = decentral_gain_cost(net, blocks, list(d.Q_cluster), list(d.R_cluster), x0=d.x0)
+            max_re = float(cost.poles[0].real)
+            return {"stable": bool(max_re < 0), "max_real_pole": max_re, "J": cost.J}
+
+        reference = "decoupled per-cluster LQR gains Kbar^alpha (Q^alpha = 10, R^alpha = 1)"
+    return Problem(
+        simulate=run_simulation,
+        learn=learn,
+        reference_K=reference_K,
+        certify=certify,
+        reference=reference,
+        notes=[f"{net.n_agents} agents / {net.n_clusters} clusters, {net.n_edges} edges, eps {net.eps:.3g}; "
+               f"{N_INTERVALS} intervals of {interval:g} s after a {discard:.3g} s discard; y = T x recorded only"],
+    )
+
+
+@case("network1000_central", skip_quick="1,000-agent network: several seconds per run; skipped by --quick")
+def network1000_central(quick: bool) -> Problem:
+    """1,000 agents / 20 clusters, centralized reduced ADP (610 unknowns) vs the aggregate Kbar, end to end."""
+    return _problem("central")
+
+
+@case("network1000_decentral", skip_quick="1,000-agent network: several seconds per run; skipped by --quick")
+def network1000_decentral(quick: bool) -> Problem:
+    """1,000 agents / 20 clusters, one 2-unknown iteration per cluster (Algorithm 3) vs the decoupled Kbar^alpha."""
+    return _problem("decentral")
