@@ -436,6 +436,35 @@ def _quasi_triangular_eigenvalues(S: np.ndarray) -> np.ndarray:
     return out
 
 
+# From this many states on, the Lyapunov solve of the cost goes through an eigendecomposition when its
+# eigenvectors are well conditioned (network closed loops are nearly normal): about half the CPU of the real
+# Schur form plus LAPACK trsyl, whose n x n solve is unblocked (measured at 1,000 states: 1.3 s vs 2.7 s).
+_EIG_GRAMIAN_MIN_STATES = 256
+# Largest 1-norm condition of the eigenvector matrix accepted there; the solution's relative error is about
+# cond(V)^2 times the round-off, so 1e3 keeps it near 1e-10. Above it, the Schur path is used.
+_EIG_COND_MAX = 1e3
+
+
+def _slow_gramian_by_eig(T: Any, Acl: np.ndarray, S0: np.ndarray) -> tuple[np.ndarray | None, np.ndarray] | None:
+    """:func:`_slow_gramian` through ``Acl = V diag(lam) V^-1``; ``None`` when ``V`` is ill-conditioned.
+
+    ``P = V C V^H`` with ``C_ij = (V^-1 S0 V^-H)_ij / -(lam_i + conj(lam_j))``, so ``T P T' = (T V) C (T V)^H``.
+    """
+    lam, V = np.linalg.eig(Acl)
+    lu, piv = sla.lu_factor(V, check_finite=False)
+    (gecon,) = sla.get_lapack_funcs(("gecon",), (lu,))
+    rcond, info = gecon(lu, float(np.abs(V).sum(axis=0).max()), norm="1")
+    if info != 0 or not rcond * _EIG_COND_MAX >= 1.0:
+        return None
+    if lam.real.max() >= 0:
+        return None, lam
+    C1 = sla.lu_solve((lu, piv), S0.astype(complex), check_finite=False)  # V^-1 S0
+    C = sla.lu_solve((lu, piv), C1.conj().T, check_finite=False)  # V^-1 S0 V^-H (S0 symmetric)
+    C /= -(lam[:, None] + lam.conj()[None, :])
+    TV = np.asarray(T @ V)
+    return (TV @ C @ TV.conj().T).real, lam
+
+
 def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
     """``(T P T', eig(Acl))`` with ``Acl P + P Acl' + S0 = 0`` (``T P T'`` of shape (r s, r s)).
 
@@ -452,6 +481,10 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
         TV = T @ V
         C = (V.T @ S0 @ V) / -(lam[:, None] + lam[None, :])
         return TV @ C @ TV.T, lam.astype(complex)
+    if Acl.shape[0] >= _EIG_GRAMIAN_MIN_STATES:
+        by_eig = _slow_gramian_by_eig(T, Acl, S0)
+        if by_eig is not None:
+            return by_eig
     S, Z = sla.schur(Acl, output="real")
     lam = _quasi_triangular_eigenvalues(S)
     if lam.real.max() >= 0:

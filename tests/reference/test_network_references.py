@@ -147,6 +147,28 @@ def test_costs_return_the_closed_loop_poles():
     assert J == np.inf and poles[0].real > 0
 
 
+def test_large_network_cost_by_eigendecomposition_matches_the_schur_path(monkeypatch):
+    import sptoolbox.reference._network as rn
+
+    net = ClusteredNetwork.random([60, 80, 70, 90], seed=8, shuffle=True)  # 300 agents: the eigen path
+    assert net.n_states >= rn._EIG_GRAMIAN_MIN_STATES
+    r = net.n_clusters
+    K = central_reference(net, 10.0 * np.eye(r), np.eye(r)).K + 0.01 * np.random.default_rng(1).normal(size=(r, r))
+    x0 = np.random.default_rng(2).normal(size=net.n_states)
+    by_eig = [reduced_gain_cost(net, K, 10.0, 1.0, x0=x0), reduced_gain_cost(net, K, 10.0, 1.0)]
+    monkeypatch.setattr(rn, "_EIG_GRAMIAN_MIN_STATES", 10**9)
+    by_schur = [reduced_gain_cost(net, K, 10.0, 1.0, x0=x0), reduced_gain_cost(net, K, 10.0, 1.0)]
+    assert_allclose(by_eig, by_schur, rtol=1e-10)
+
+
+def test_ill_conditioned_eigenvectors_fall_back_to_schur():
+    from sptoolbox.reference._network import _slow_gramian_by_eig
+
+    n = 8
+    A = -np.eye(n) + np.diag(np.full(n - 1, 50.0), 1)  # a defective-like, highly non-normal closed loop
+    assert _slow_gramian_by_eig(np.eye(n)[:2], A + 1e-9 * np.diag(np.arange(n)), np.eye(n)) is None
+
+
 def test_unstable_gain_costs_inf():
     net = network25()
     assert reduced_gain_cost(net, -0.1 * np.eye(5), 1.0, 1.0) == np.inf
