@@ -217,6 +217,8 @@ class LearningRun:
             "iterations": int(L.n_iter_),
             "converged": bool(L.converged_),
             "samples": int(L.n_samples_),
+            # The rank condition needs at least one interval per unknown: the least data that could do.
+            "min_samples": int(L.unknowns_),
             "unknowns": int(L.unknowns_),
             "rank": int(L.rank_),
             "condition": float(L.condition_),

@@ -25,6 +25,7 @@ def test_learn_slow_json(capsys):
     d = json.loads(out)
     assert LEARN_KEYS <= set(d)
     assert d["unknowns"] == 5 and d["rank"] == 5
+    assert d["min_samples"] == 5 and d["samples"] >= d["min_samples"]  # data efficiency (issue 8)
     assert d["gap"]["K_rel"] <= 0.01  # issue 3 target at eps = 0.01
     assert d["certificate"]["stable"] is True
     assert set(d["timings"]) >= {"simulate_s", "learn_s"}
