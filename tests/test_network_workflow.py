@@ -39,6 +39,20 @@ def test_decentral_design_close_to_the_best_block_diagonal_gain(network25):
     assert run.stable and len(d["history"]) == 5
 
 
+def test_decentral_gains_follow_each_clusters_self_coupling(network25):
+    # docs/networks.md: cluster alpha's average obeys y' = -a_alpha y + u + coupling, a_alpha = -(T A U)_aa, so
+    # its LQR gain is -a_alpha + sqrt(a_alpha^2 + q / r), not the decoupled sqrt(10) (issue 5's 5 % bound).
+    from sptoolbox.reference import aggregate_slow_model
+
+    As, Bs, _ = aggregate_slow_model(network25.network)
+    a, b = -np.diag(As), np.diag(Bs)
+    predicted = (-a + np.sqrt(a**2 + 10.0 * b**2)) / b
+    run = run_network_learning(network25, "decentral")
+    gains = np.array([g[0, 0] for g in run.learner.gains_])
+    assert np.all(np.abs(gains - predicted) / predicted < 0.02), (gains, predicted)
+    assert np.all(predicted < np.sqrt(10)) and np.max(np.abs(gains - np.sqrt(10)) / np.sqrt(10)) > 0.04
+
+
 def test_decentral_on_decoupled_clusters_recovers_sqrt_10():
     # Paper Section 7.2, "ideal decoupled clusters": without external coupling Kbar^alpha = sqrt(10) = 3.1623.
     base = ClusteredNetwork.random([4, 5, 3], seed=2, shuffle=True)
