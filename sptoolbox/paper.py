@@ -25,14 +25,28 @@ PAPER: dict[str, Any] = {
 }
 
 
-def section_7_1(*, eps: float = 0.01, seed: int = 0) -> dict[str, Any]:
+def section_7_1(
+    *, eps: float = 0.01, seed: int = 0, n_intervals: int = 2000, return_runs: bool = False
+) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Section 7.1, the Chow-Kokotovic plant: Kbar, Jbar, the learned slow gain and its cost on the full plant.
+
+    Parameters
+    ----------
+    eps : float, default 0.01
+        The plant's eps (the paper's Fig. 3 also uses 0.001).
+    seed : int, default 0
+        Seed of the exploration design.
+    n_intervals : int, default 2000
+        Learning intervals of 0.01 s (the toolbox default; the paper does not publish its data length).
+    return_runs : bool, default False
+        Also return the :class:`~sptoolbox.workflow.LearningRun` (key ``"slow"``), for figures.
 
     Returns
     -------
     dict
         ``Kbar``, ``Jbar``, ``J_Kbar_on_full``, ``K_learned``, ``K_rel_gap``, ``J_learned_on_full``,
-        ``J_paper_K_on_full`` (the paper's K on the exact full plant), ``paper``.
+        ``J_paper_K_on_full`` (the paper's K on the exact full plant), ``paper``; with ``return_runs`` a pair
+        ``(numbers, runs)``.
     """
     from .models import load_model
     from .reference import slow_gain_cost, slow_lqr
@@ -41,8 +55,8 @@ def section_7_1(*, eps: float = 0.01, seed: int = 0) -> dict[str, Any]:
     plant = load_model("chow-kokotovic", eps=eps)
     s, d = plant.system, plant.design
     ideal = slow_lqr(s, d.Q, d.R, y0=s.T @ d.x0)
-    run = run_learning(plant, "slow", LearningSettings(seed=seed))
-    return {
+    run = run_learning(plant, "slow", LearningSettings(seed=seed, n_intervals=n_intervals))
+    out = {
         "eps": eps,
         "Kbar": ideal.K.tolist(),
         "Jbar": ideal.J,
@@ -53,9 +67,13 @@ def section_7_1(*, eps: float = 0.01, seed: int = 0) -> dict[str, Any]:
         "J_paper_K_on_full": slow_gain_cost(s, PAPER["7.1"]["K"], d.Q, d.R, x0=d.x0),
         "paper": PAPER["7.1"],
     }
+    return (out, {"slow": run}) if return_runs else out
 
 
-def table_1(*, seed: int = 0, n_intervals: int = 1900) -> dict[str, Any]:
+def table_1(
+    *, seed: int = 0, n_intervals: int = 1900, designs: tuple[str, ...] = ("full", "reduced"),
+    return_runs: bool = False,
+) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Table 1 on ``network25``: full-state vs reduced (centralized) design, learning time and CPU time.
 
     "Minimum learning time" is the fewest intervals the rank condition allows times ``T = 0.01 s``: our
@@ -63,11 +81,22 @@ def table_1(*, seed: int = 0, n_intervals: int = 1900) -> dict[str, Any]:
     (1,875 and 75). CPU times are this toolbox's (simulate and learn, one run each, same number of intervals and
     the same exploration design rule for both), not the paper's MATLAB.
 
+    Parameters
+    ----------
+    seed : int, default 0
+    n_intervals : int, default 1900
+        Intervals of 0.01 s recorded for both designs.
+    designs : tuple of {"full", "reduced"}, default both
+        Which designs to run (the full-state one costs about 10 s; ``sptoolbox reproduce --quick`` skips it).
+    return_runs : bool, default False
+        Also return the :class:`~sptoolbox.workflow.LearningRun` of each design, keyed like the numbers.
+
     Returns
     -------
     dict
-        Per design (``full``, ``reduced``): ``unknowns``, ``min_learning_time_s``, ``cpu_s`` (simulate + learn),
-        ``learn_s``, ``K_rel_gap``, ``stable``; the published numbers under ``paper``.
+        Per design run (``full``, ``reduced``): ``unknowns``, ``min_learning_time_s``, ``cpu_s`` (simulate +
+        learn), ``learn_s``, ``K_rel_gap``, ``stable``; ``slow_poles_Q10``; the published numbers under
+        ``paper``. With ``return_runs`` a pair ``(numbers, runs)``.
     """
     from .models import load_model
     from .network_workflow import run_network_learning
@@ -76,10 +105,14 @@ def table_1(*, seed: int = 0, n_intervals: int = 1900) -> dict[str, Any]:
     plant = load_model("network25")
     T = PAPER["table_1"]["interval_s"]
     out: dict[str, Any] = {"paper": PAPER["table_1"], "n_intervals": n_intervals}
+    runs: dict[str, Any] = {}
     for name, learner in (("full", "full"), ("reduced", "central")):
+        if name not in designs:
+            continue
         c0 = time.process_time()
         run = run_network_learning(plant, learner, LearningSettings(n_intervals=n_intervals, seed=seed))
         cpu = time.process_time() - c0
+        runs[name] = run
         out[name] = {
             "unknowns": int(run.learner.unknowns_),
             "min_learning_time_s": run.learner.unknowns_ * T,
@@ -89,7 +122,7 @@ def table_1(*, seed: int = 0, n_intervals: int = 1900) -> dict[str, Any]:
             "stable": run.stable,
         }
     out["slow_poles_Q10"] = _central_slow_poles(plant)
-    return out
+    return (out, runs) if return_runs else out
 
 
 def _central_slow_poles(plant: Any) -> list[float]:
@@ -99,8 +132,35 @@ def _central_slow_poles(plant: Any) -> list[float]:
     return sorted(float(p.real) for p in poles)
 
 
-def section_7_2(*, seed: int = 0) -> dict[str, Any]:
+#: Section 7.2's per-cluster objective values, published beside the gains: ``Jbar^alpha`` of the decoupled
+#: clusters under ``Kbar^alpha = sqrt(10)`` and ``J^alpha`` of the learned gains on the actual network (the initial
+#: state is unpublished).
+PAPER_7_2_COSTS: dict[str, list[float]] = {
+    "Jbar_alpha": [1.317, 0.745, 1.765, 0.8451, 0.5244],
+    "J_alpha": [1.308, 0.754, 1.7478, 0.8524, 0.5261],
+}
+
+
+def section_7_2(
+    *, seed: int = 0, n_intervals: int = 2000, return_runs: bool = False
+) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Section 7.2, the cluster-wise decentralized design (Algorithm 3) on ``network25``.
+
+    The paper's initial state is not published, but its decoupled costs are: with ``F = 0``, ``B = I`` each
+    decoupled cluster average obeys ``y' = u_tilde``, so ``Pbar^alpha = sqrt(10)`` and ``Jbar^alpha = sqrt(10)
+    (y0^alpha)^2`` gives the initial cluster averages ``y0^alpha = sqrt(Jbar^alpha / sqrt(10))`` (their signs are
+    unknown: taken positive, every agent starting at its cluster's average). ``J_alpha_inferred_x0`` are the
+    per-cluster costs of the learned gains on the actual network from that state, to set beside the paper's
+    ``J^alpha``.
+
+    Parameters
+    ----------
+    seed : int, default 0
+    n_intervals : int, default 2000
+        Learning intervals of 0.01 s (the paper explores for 0.2 s, i.e. 20 intervals).
+    return_runs : bool, default False
+        Also return the :class:`~sptoolbox.workflow.LearningRun` on the actual network (``"actual"``) and on the
+        decoupled clusters (``"decoupled"``).
 
     Returns
     -------
@@ -109,15 +169,18 @@ def section_7_2(*, seed: int = 0) -> dict[str, Any]:
         ``Kbar^alpha = sqrt(10)`` and to the best block-diagonal gain for the full network cost
         (``K_alpha_structured``, CasADi + IPOPT), the costs, and ``K_alpha_decoupled``: the same learner on the
         network with its inter-cluster couplings removed (the paper's "ideal decoupled clusters"), where
-        ``Kbar^alpha`` is exact.
+        ``Kbar^alpha`` is exact. ``y0_alpha_inferred``, ``J_alpha_inferred_x0`` (see above). With
+        ``return_runs`` a pair ``(numbers, runs)``.
     """
     from .models import NetworkPlant, load_model
     from .models._network import ClusteredNetwork
     from .network_workflow import run_network_learning
+    from .reference import decentral_gain_cost
     from .workflow import LearningSettings
 
     plant = load_model("network25")
-    run = run_network_learning(plant, "decentral", LearningSettings(seed=seed))
+    settings = LearningSettings(seed=seed, n_intervals=n_intervals)
+    run = run_network_learning(plant, "decentral", settings)
     d = run.to_dict()
     net = plant.network
     internal = np.array([e for e in net.edges if net.cluster_of[int(e[0])] == net.cluster_of[int(e[1])]])
@@ -126,18 +189,26 @@ def section_7_2(*, seed: int = 0) -> dict[str, Any]:
     links = [[heads[a], heads[a + 1], 1e-9] for a in range(len(heads) - 1)]
     decoupled = NetworkPlant(network=ClusteredNetwork(net.clusters, np.vstack([internal, links])),
                              design=plant.design, name="network25-decoupled")
-    ideal = run_network_learning(decoupled, "decentral", LearningSettings(seed=seed))
+    ideal = run_network_learning(decoupled, "decentral", settings)
     structured = d["reference"].get("structured", {})
-    return {
+    Kbar = float(np.sqrt(10.0))
+    y0 = np.sqrt(np.asarray(PAPER_7_2_COSTS["Jbar_alpha"]) / Kbar)
+    x0 = net.U @ y0
+    costs = decentral_gain_cost(net, list(run.learner.gains_), list(plant.design.Q_cluster),
+                                list(plant.design.R_cluster), x0=x0)
+    out = {
         "K_alpha": [g[0][0] for g in d["gains"]],
-        "Kbar_alpha": float(np.sqrt(10.0)),
+        "Kbar_alpha": Kbar,
         "K_rel_gap_decoupled": run.K_rel_gap,
-        "K_alpha_structured": None if structured.get("K") is None else list(np.diag(structured["K"])),
+        "K_alpha_structured": None if structured.get("K") is None else [float(k) for k in np.diag(structured["K"])],
         "K_rel_gap_structured": structured.get("K_rel"),
         "J_learned": run.J_on_full,
         "J_Kbar_alpha": run.J_reference,
         "J_structured": structured.get("J"),
         "K_alpha_decoupled": [float(g[0, 0]) for g in ideal.learner.gains_],
         "exploration_s": run.learner.exploration_time_,
-        "paper": PAPER["7.2"],
+        "y0_alpha_inferred": y0.tolist(),
+        "J_alpha_inferred_x0": list(costs.J_cluster),
+        "paper": {**PAPER["7.2"], **PAPER_7_2_COSTS},
     }
+    return (out, {"actual": run, "decoupled": ideal}) if return_runs else out
