@@ -1,5 +1,32 @@
-"""Tables and matplotlib figures (the only package that imports matplotlib, and only when a figure is drawn)."""
+"""Tables, matplotlib figures and the paper reproduction report.
+
+The only package that imports matplotlib, and only when a figure is drawn. The figures of the paper's
+Section 7 (and of the scripts in ``examples/``) are the ``figure_*`` functions; ``build_report`` writes the
+report of ``sptoolbox reproduce``.
+"""
 
 from ._figures import plot_convergence as plot_convergence
+from ._figures import save_figure as save_figure
+from ._paper_figures import closed_loop_response as closed_loop_response
+from ._paper_figures import figure_cluster_convergence as figure_cluster_convergence
+from ._paper_figures import figure_eps_stability as figure_eps_stability
+from ._paper_figures import figure_network_response as figure_network_response
+from ._paper_figures import figure_recorded_data as figure_recorded_data
+from ._paper_figures import figure_slow_state as figure_slow_state
+from ._paper_figures import network_initial_state as network_initial_state
+from ._scripts import quick_mode as quick_mode
+from ._scripts import script_arguments as script_arguments
 
-__all__ = ["plot_convergence"]
+__all__ = [
+    "closed_loop_response",
+    "figure_cluster_convergence",
+    "figure_eps_stability",
+    "figure_network_response",
+    "figure_recorded_data",
+    "figure_slow_state",
+    "network_initial_state",
+    "plot_convergence",
+    "quick_mode",
+    "save_figure",
+    "script_arguments",
+]

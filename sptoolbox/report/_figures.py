@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_convergence"]
+__all__ = ["plot_convergence", "save_figure"]
 
 
 def _pyplot() -> Any:
@@ -29,6 +29,7 @@ def plot_convergence(
     *,
     title: str = "Kleinman iteration",
     reference_K: np.ndarray | None = None,
+    reference_label: str = "reference",
 ) -> str:
     """Plot the entries of ``P_k`` and ``K_k`` against the iteration (paper Fig. 2) and save to ``path``.
 
@@ -41,6 +42,8 @@ def plot_convergence(
     title : str
     reference_K : ndarray of shape (m, r), optional
         Drawn as dashed lines (e.g. Kbar).
+    reference_label : str
+        Legend label of the dashed lines (e.g. ``"Kbar"``).
 
     Returns
     -------
@@ -56,7 +59,7 @@ def plot_convergence(
     for a in range(r):
         for b in range(a, r):
             ax_p.plot(it, P[:, a, b], marker="o", ms=3, label=f"$P_{{{a + 1}{b + 1}}}$")
-    ax_p.set_ylabel("entries of $P_k$")
+    ax_p.set_ylabel("entries of $P_k$ (plant units)")
     ax_p.set_title(title)
     m = K.shape[1]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -67,19 +70,30 @@ def plot_convergence(
             ax_k.plot(it + 1, K[:, i, j], marker="o", ms=3, color=c, label=lab)
             if reference_K is not None:
                 ax_k.axhline(np.asarray(reference_K)[i, j], color=c, ls="--", lw=1)
+    if reference_K is not None:
+        ax_k.plot([], [], color="0.4", ls="--", lw=1, label=f"{reference_label} (dashed)")
     ax_k.set_xlabel("iteration $k$")
-    ax_k.set_ylabel("entries of $K_k$" + (" (dashed: reference)" if reference_K is not None else ""))
+    ax_k.set_ylabel("entries of $K_k$ (plant units)")
     for ax in (ax_p, ax_k):
         ax.grid(True, alpha=0.3)
         if r * (r + 1) // 2 <= 10:
             ax.legend(loc="best", fontsize="small", ncol=2)
+    return save_figure(fig, path)
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], *, dpi: int = 120) -> str:
+    """Save ``fig`` to ``path`` atomically (temporary file in the same folder, then rename) and close it.
+
+    The format follows the extension (``.png``, ``.pdf``, ``.svg``). Returns the path written.
+    """
+    plt = _pyplot()
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     suffix = os.path.splitext(path)[1] or ".png"
     fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120)
+        fig.savefig(tmp, dpi=dpi)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
