@@ -1,0 +1,53 @@
+"""``sptoolbox reproduce``: rerun the paper's Section 7 and write the "paper vs sptoolbox" report.
+
+Registered by :func:`sptoolbox.cli.build_parser`; nothing heavy is imported until the command runs. The work is
+done by :mod:`sptoolbox.report._reproduce` (experiments through :mod:`sptoolbox.paper`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from .cli import EXIT_OK, print_json
+
+DEFAULT_OUT = "sptoolbox-report"
+
+
+def register(sub: Any) -> None:
+    """Add ``reproduce`` to the subparsers of the ``sptoolbox`` parser."""
+    p = sub.add_parser(
+        "reproduce", help="rerun the paper's Section 7 and write a report (Markdown + HTML) with its figures",
+        description="Rerun Section 7 (7.1, Table 1, 7.2, and Table 2 when available) through sptoolbox.paper and "
+        "write report.md, report.html and figures/ into DIR, with a 'paper vs sptoolbox' table for every "
+        "published number. An existing report is replaced only with --force.",
+    )
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                   help=f"report directory (default ./{DEFAULT_OUT}); must not exist, be empty, or hold a report")
+    p.add_argument("--force", action="store_true", help="replace an existing report in DIR")
+    p.add_argument("--quick", action="store_true",
+                   help="less data and no full-state 25-agent design (seconds instead of about a minute)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every exploration design (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (files, every row) instead of text")
+    p.set_defaults(func=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .report._reproduce import check_output_dir, run_section_7, write_report
+
+    check_output_dir(args.out, force=args.force)  # refuse before a minute of computing, not after
+    progress = None if args.json else (lambda msg: print(f"  {msg} ...", file=sys.stderr, flush=True))
+    result = run_section_7(quick=args.quick, seed=args.seed, progress=progress)
+    summary = write_report(result, args.out, force=args.force)
+    if args.json:
+        print_json(summary)
+        return EXIT_OK
+    print(f"sptoolbox reproduce: {len(summary['rows'])} published numbers compared"
+          + (" (quick mode)" if args.quick else ""))
+    for name in ("report.md", "report.html"):
+        print(f"  {summary['out']}/{name}")
+    print(f"  {summary['out']}/figures/ ({sum(f.startswith('figures') for f in summary['files'])} figures)")
+    for key, why in summary["skipped"].items():
+        print(f"  not run: {key}: {why}")
+    return EXIT_OK
