@@ -37,7 +37,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report._reproduce import check_output_dir, run_section_7, write_report
 
     check_output_dir(args.out, force=args.force)  # refuse before a minute of computing, not after
-    progress = None if args.json else (lambda msg: print(f"  {msg} ...", file=sys.stderr, flush=True))
+    # Progress only on a terminal: piped stderr keeps the one-line error contract.
+    interactive = not args.json and sys.stderr.isatty()
+    progress = (lambda msg: print(f"  {msg} ...", file=sys.stderr, flush=True)) if interactive else None
     result = run_section_7(quick=args.quick, seed=args.seed, progress=progress)
     summary = write_report(result, args.out, force=args.force)
     if args.json:

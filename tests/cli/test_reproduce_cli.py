@@ -1,0 +1,141 @@
+"""`sptoolbox reproduce`: the report of Section 7 (issue 9): files, every published number, --force, exit codes.
+
+One quick run (``--quick``: less data, no full-state 25-agent design) serves the content checks; it replaces a
+previous report with --force, so the replacement path is exercised too. The refusals are checked before any
+computation, so they cost nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import re
+
+import pytest
+
+from sptoolbox.cli import main
+
+FIGURES = ["fig2_convergence.png", "fig3_slow_state.png", "fig4_network_q.png", "fig5_decentralized.png",
+           "fig6_cluster_convergence.png"]
+# THEORY.md section 7: every headline number of the paper, as the report prints it.
+PUBLISHED = ["[3.8, 1.38]", "7.72", "[3.1623, 1.9962]", "7.295", "[-3.14, -3.18, -3.17, -3.15, -3.16]",
+             "[0, -0.128, -0.195, -0.196, -0.2638]", "18.75 s", "0.75 s", "72.19 s", "1.34 s",
+             "[3.139, 3.195, 3.13, 3.187, 3.173]", "3.1623", "0.2 s", "298 s", "13.82 s"]
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """A quick report written over a previous one (--force), with its --json summary."""
+    out = tmp_path_factory.mktemp("reproduce") / "report"
+    out.mkdir()
+    (out / "report.md").write_text("an old report\n")
+    (out / "stale.txt").write_text("belongs to the old report\n")
+    buf_out, buf_err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(buf_out), contextlib.redirect_stderr(buf_err):
+        code = main(["reproduce", "--out", str(out), "--quick", "--force", "--json"])
+    assert code == 0, buf_err.getvalue()
+    return out, json.loads(buf_out.getvalue()), buf_err.getvalue()
+
+
+def test_report_files(report):
+    out, summary, err = report
+    assert err == ""
+    assert summary["out"] == str(out) and summary["quick"] is True
+    assert not (out / "stale.txt").exists()  # the old report was replaced as a whole
+    for name in ["report.md", "report.html"] + [f"figures/{f}" for f in FIGURES]:
+        assert name in summary["files"], name
+        path = out / name
+        assert path.is_file() and path.stat().st_size > 500, name
+    assert (out / "figures" / FIGURES[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # nothing temporary left beside the report
+    assert [p.name for p in out.parent.iterdir()] == ["report"]
+
+
+def test_every_published_number_is_in_the_report(report):
+    out, summary, _ = report
+    md = (out / "report.md").read_text()
+    for value in PUBLISHED:
+        assert value in md, value
+    papers = {r["paper"] for r in summary["rows"]}
+    for value in ("18.75 s", "72.19 s", "298 s", "13.82 s"):
+        assert value in papers
+    for row in summary["rows"]:
+        assert row["paper"] and row["ours"] and row["why"], row
+
+
+def test_rows_compare_our_numbers(report):
+    _, summary, _ = report
+    rows = {(r["section"], r["quantity"]): r for r in summary["rows"]}
+    # Section 7.1: the slow ARE reproduces Kbar and Jbar to the printed digits
+    assert rows[("7.1", "ideal reduced gain Kbar")]["ours"] == "[3.1623, 1.9962]"
+    assert rows[("7.1", "ideal cost Jbar = y0' Pbar y0")]["ours"] == "7.295"
+    # Section 7.2: on decoupled clusters the learner recovers sqrt(10)
+    assert rows[("7.2", "decoupled Kbar^alpha (every cluster)")]["ours"] == "[3.1623, 3.1623, 3.1623, 3.1623, 3.1623]"
+    # Table 1, quick mode: the reduced design ran, the full-state design did not (and says so)
+    assert rows[("Table 1", "ideal min. learning time, reduced (T = 0.01 s)")]["ours"] == "0.40 s"
+    assert rows[("Table 1", "CPU time, full-state design")]["ours"] == "not run (--quick)"
+    assert "table_1_full" in summary["skipped"]
+    # The learned gain differs from the paper's; the row says by how much and why
+    learned = rows[("7.1", "learned slow gain K (eps = 0.01)")]
+    assert re.match(r"\d+\.\d+ % \(norm\)", learned["difference"]) and "unpublished" in learned["why"]
+
+
+def test_html_shows_every_figure_and_table(report):
+    out, _, _ = report
+    page = (out / "report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    for name in FIGURES:
+        assert f'<img src="figures/{name}"' in page
+    assert page.count("<table>") == 5  # four sections and the run times
+    assert "<script" not in page
+
+
+def test_refuses_to_overwrite_a_report_without_force(report, capsys):
+    out, _, _ = report
+    before = (out / "report.md").read_text()
+    code, stdout, err = run(capsys, "reproduce", "--out", str(out), "--quick")
+    assert code == 2 and stdout == ""
+    assert err.startswith("error:") and len(err.strip().splitlines()) == 1 and "--force" in err
+    assert (out / "report.md").read_text() == before
+
+
+def test_force_never_replaces_a_directory_that_is_not_a_report(tmp_path, capsys):
+    (tmp_path / "thesis.tex").write_text("precious")
+    code, _, err = run(capsys, "reproduce", "--out", str(tmp_path), "--quick", "--force")
+    assert code == 2 and err.startswith("error:") and len(err.strip().splitlines()) == 1
+    assert (tmp_path / "thesis.tex").read_text() == "precious"
+
+
+def test_out_is_a_file(tmp_path, capsys):
+    target = tmp_path / "report"
+    target.write_text("x")
+    code, _, err = run(capsys, "reproduce", "--out", str(target))
+    assert code == 2 and "not a directory" in err and len(err.strip().splitlines()) == 1
+
+
+def test_failed_computation_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    from sptoolbox import paper
+    from sptoolbox.errors import ConvergenceError
+
+    def broken(**_kwargs):
+        raise ConvergenceError("Kleinman iteration did not converge in 50 iterations")
+
+    monkeypatch.setattr(paper, "section_7_1", broken)
+    code, stdout, err = run(capsys, "reproduce", "--out", str(tmp_path / "r"), "--quick")
+    assert code == 1 and stdout == ""
+    assert err.strip() == "error: Kleinman iteration did not converge in 50 iterations"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_help_lists_reproduce(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    assert "reproduce" in capsys.readouterr().out

@@ -1,0 +1,121 @@
+"""The report builder of `sptoolbox reproduce` (sptoolbox.report._reproduce): output directory rules,
+atomic writes, Table 2 when the output-feedback module provides it, Markdown/HTML rendering."""
+
+from __future__ import annotations
+
+import pytest
+
+from sptoolbox import paper
+from sptoolbox.errors import DataError
+from sptoolbox.report import _reproduce as rp
+
+
+def test_output_dir_rules(tmp_path):
+    assert rp.check_output_dir(tmp_path / "new", force=False) == tmp_path / "new"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    rp.check_output_dir(empty, force=False)
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "report.html").write_text("old")
+    with pytest.raises(DataError, match="--force"):
+        rp.check_output_dir(old, force=False)
+    rp.check_output_dir(old, force=True)
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "data.csv").write_text("1")
+    with pytest.raises(DataError, match="even with --force"):
+        rp.check_output_dir(other, force=True)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(DataError, match="not a directory"):
+        rp.check_output_dir(tmp_path / "file", force=True)
+    with pytest.raises(DataError, match="parent folder"):
+        rp.check_output_dir(tmp_path / "missing" / "report", force=False)
+
+
+def _fake_result(**numbers):
+    return rp.Section7(numbers=numbers, runs={}, quick=True, seconds={}, skipped={})
+
+
+def test_failed_write_leaves_the_previous_report_and_no_temporary_files(tmp_path, monkeypatch):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "report.md").write_text("previous")
+
+    def boom(result, folder):
+        (folder / "half.png").write_bytes(b"half a figure")
+        raise RuntimeError("matplotlib exploded")
+
+    monkeypatch.setattr(rp, "_figures", boom)
+    with pytest.raises(RuntimeError, match="exploded"):
+        rp.write_report(_fake_result(), out, force=True)
+    assert (out / "report.md").read_text() == "previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def test_move_into_place_replaces_an_empty_dir_and_an_old_report(tmp_path):
+    for existing in ("empty", "old"):
+        target = tmp_path / existing
+        target.mkdir()
+        if existing == "old":
+            (target / "report.md").write_text("old")
+        new = tmp_path / f".new-{existing}"
+        new.mkdir()
+        (new / "report.md").write_text("new")
+        rp._move_into_place(new, target)
+        assert (target / "report.md").read_text() == "new" and not new.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty", "old"]
+
+
+def test_table_2_rows_without_and_with_paper_table_2():
+    absent = rp._table_2_rows(rp.Section7({}, {}, False, {}, {"table_2": "no table_2 in this build"}))
+    assert [r.ours for r in absent] == ["not run"] * 4
+    assert {r.paper for r in absent} == {"18.75 s", "0.75 s", "298 s", "13.82 s"}
+    # A table_1-shaped result, as the output-feedback module is expected to return
+    t2 = {"full": {"min_learning_time_s": 9.5, "cpu_s": 12.0}, "reduced": {"min_learning_time_s": 0.4, "cpu_s": 0.5},
+          "paper": {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 298, "reduced": 13.82}}}
+    rows = rp._table_2_rows(_fake_result(table_2=t2))
+    assert [r.ours for r in rows] == ["9.5 s", "0.4 s", "12 s", "0.5 s"]
+    assert rows[0].difference == "-49.33 %" and rows[2].difference == "-"
+
+
+def test_table_2_is_called_when_paper_has_it(monkeypatch):
+    import sptoolbox.network_workflow as nw
+
+    calls = {}
+
+    def fake_71(**kw):
+        return {"fake": True}, {"slow": None}
+
+    def fake_t1(**kw):
+        calls["table_1"] = kw
+        return {"fake": True}, {"reduced": None}
+
+    def fake_72(**kw):
+        return ({"fake": True}, {"actual": None, "decoupled": None}) if kw.get("return_runs") else {"fake": True}
+
+    def fake_t2(*, quick, seed):
+        calls["table_2"] = (quick, seed)
+        return {"full": {}, "reduced": {}}
+
+    monkeypatch.setattr(paper, "section_7_1", fake_71)
+    monkeypatch.setattr(paper, "table_1", fake_t1)
+    monkeypatch.setattr(paper, "section_7_2", fake_72)
+    monkeypatch.setattr(paper, "table_2", fake_t2, raising=False)
+    monkeypatch.setattr(nw, "run_network_learning", lambda *a, **k: None)
+    result = rp.run_section_7(quick=True, seed=3)
+    assert calls["table_2"] == (True, 3) and "table_2" in result.numbers
+    assert calls["table_1"]["designs"] == ("reduced",) and "table_1_full" in result.skipped
+    monkeypatch.delattr(paper, "table_2")
+    assert "table_2" in rp.run_section_7(quick=True).skipped
+
+
+def test_rendering_escapes():
+    blocks = [("h1", "a <b> & c"), ("p", "use `x | y` and **bold**"),
+              ("table", ("q", "v"), [("a|b", "<1>")]), ("figure", "figures/f.png", "cap \"x\"")]
+    md = rp.render_markdown(blocks)
+    assert "| a\\|b | <1> |" in md and "![cap \"x\"](figures/f.png)" in md
+    page = rp.render_html(blocks)
+    assert "<h1>a &lt;b&gt; &amp; c</h1>" in page
+    assert "<code>x | y</code>" in page and "<strong>bold</strong>" in page
+    assert "<td>&lt;1&gt;</td>" in page and 'alt="cap &quot;x&quot;"' in page
