@@ -134,8 +134,18 @@ class ClusterADP(OffPolicyADP):
         Agent indices (0-based) of each cluster; any order, must partition the agents.
     state_dim : int, optional
         Agent state dimension ``s`` (default: ``x`` columns / number of agents).
-    Q, R, K0, tol, max_iter, discard, interval, raise_on_max_iter
-        As in :class:`OffPolicyADP`, for the reduced signal (r s) and reduced input (r s).
+
+    Other Parameters
+    ----------------
+    Q, R : float or array_like of shape (r s, r s)
+        Keyword arguments of :class:`OffPolicyADP` (as are the ones below), for the reduced signal (r s) and
+        the reduced input (r s).
+    K0 : array_like of shape (r s, r s), optional
+    tol : float
+    max_iter : int
+    discard : float
+    interval : float, optional
+    raise_on_max_iter : bool
 
     Notes
     -----
@@ -204,13 +214,22 @@ class DecentralizedClusterADP(ClusterADP):
     ----------
     clusters : list of lists of int
         Agent indices of each cluster (0-based, any order, a partition).
+    state_dim : int, optional
+        Agent state dimension ``s``.
+
+    Other Parameters
+    ----------------
     Q, R : float, array_like (s, s), or a list of those (one per cluster)
-        Per-cluster weights ``Q^alpha``, ``R^alpha``; a single value applies to every cluster.
+        Per-cluster weights ``Q^alpha``, ``R^alpha``; a single value applies to every cluster. Like the ones
+        below, keyword arguments of :class:`OffPolicyADP`.
     K0 : None, array_like (s, s), or list of those
         Per-cluster initial gains (default zeros: each cluster's decoupled model must then be stable).
-    state_dim : int, optional
-    tol, max_iter, discard, interval, raise_on_max_iter
-        As in :class:`OffPolicyADP`, shared by all clusters.
+    tol : float
+        As in :class:`OffPolicyADP` (as are the ones below), shared by all clusters.
+    max_iter : int
+    discard : float
+    interval : float, optional
+    raise_on_max_iter : bool
 
     Attributes
     ----------

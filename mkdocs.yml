@@ -1,0 +1,101 @@
+site_name: sptoolbox
+site_description: Reduced-dimensional reinforcement-learning control for singularly perturbed systems, with model-based references and certificates
+repo_name: sptoolbox
+docs_dir: docs
+strict: true
+exclude_docs: |
+  _hooks.py
+hooks:
+  - docs/_hooks.py
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: indigo
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_toc_entry: false
+            heading_level: 2
+            members_order: source
+            filters: ["!^_"]
+            show_signature_annotations: false
+            separate_signature: true
+            merge_init_into_class: true
+
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    unrecognized_links: warn
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - User guide:
+      - Models and model files: models.md
+      - References: references.md
+      - Learners and exploration design: learners.md
+      - Certificates: certify.md
+      - Clustered networks: networks.md
+      # ----- NAV SLOTS FOR PAGES THAT ARE NOT ON MAIN YET (lead: uncomment each line when its page is merged) -----
+      # - Output feedback: output.md          # issue 6 (docs/output.md)
+      # - Gap studies and Dask: gap.md        # issue 7 (docs/gap.md)
+      # - Reliability: reliability.md         # issue 10 (docs/reliability.md)
+      # ----- END OF NAV SLOTS -----
+      - Examples: examples.md
+      - Reproducing the paper: reproduce.md
+      - Benchmarks: benchmarks.md
+      - Limits: limits.md
+  - Theory:
+      - Overview and notation: theory/index.md
+      - Slow and fast subsystems: theory/singular-perturbation.md
+      - "Algorithm 1: slow-state ADP": theory/algorithm-1.md
+      - "Algorithm 2: output feedback": theory/algorithm-2.md
+      - "Networks and Algorithm 3": theory/networks.md
+      - Certificates beyond the paper: theory/certificates.md
+  - Command line: cli.md
+  - API reference:
+      - sptoolbox.models: api/models.md
+      - sptoolbox.reference: api/reference.md
+      - sptoolbox.sim: api/sim.md
+      - sptoolbox.learn: api/learn.md
+      - sptoolbox.certify: api/certify.md
+      - sptoolbox.workflow: api/workflow.md
+      - sptoolbox.paper: api/paper.md
+      - sptoolbox.report: api/report.md
+      - sptoolbox.errors: api/errors.md
+  - Changelog: changelog.md
+  - Contributing: contributing.md
