@@ -10,7 +10,7 @@ import argparse
 import sys
 from typing import Any
 
-from .cli import EXIT_OK, print_json
+from .cli import EXIT_OK, _nonneg_int, print_json
 
 DEFAULT_OUT = "sptoolbox-report"
 
@@ -28,7 +28,7 @@ def register(sub: Any) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing report in DIR")
     p.add_argument("--quick", action="store_true",
                    help="less data and no full-state 25-agent design (seconds instead of about a minute)")
-    p.add_argument("--seed", type=int, default=0, help="seed of every exploration design (default 0)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of every exploration design (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object (files, every row) instead of text")
     p.set_defaults(func=_cmd_reproduce)
 
