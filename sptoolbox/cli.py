@@ -87,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Each module adds its subcommands with register(subparsers); they import nothing heavy at module level.
-_COMMAND_MODULES = ("_cli_learn", "_cli_certify", "_cli_bench")
+_COMMAND_MODULES = ("_cli_learn", "_cli_certify", "_cli_bench", "_cli_gap")
 
 
 # --------------------------------------------------------------------------- output helpers
