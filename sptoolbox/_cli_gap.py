@@ -58,6 +58,7 @@ def _level(text: str) -> float:
 
 def register(sub: Any) -> None:
     """Add the ``gap`` command to an ``argparse`` subparsers object."""
+    from ._cli_learn import _band
     from .cli import SYSTEM_HELP, _nonneg_int, _positive_int
 
     p = sub.add_parser(
@@ -77,6 +78,11 @@ def register(sub: Any) -> None:
                    help="exploration seeds 0..N-1 per eps, a learning run each (default 5; 0: model-based only)")
     p.add_argument("--samples", type=_positive_int, default=2000, metavar="N",
                    help="learning intervals per run (default 2000, of 0.01 s)")
+    p.add_argument("--band", type=_band, default=None, metavar="LO,HI",
+                   help="exploration band in rad/s for every eps (default: the default band of the largest eps)")
+    p.add_argument("--band-per-eps", action="store_true",
+                   help="give each eps its own default band, as `sptoolbox learn --eps` does (the exploration "
+                   "then changes with eps; see docs/gap.md)")
     p.add_argument("--z-weight", type=_nonneg_float, default=None, metavar="W",
                    help="weight W on every fast state in Q_full for the composite controller and the full "
                    "optimum (default: the SYSTEM's Q_full; 1 on chow-kokotovic gives blkdiag(10 I2, I2))")
@@ -142,10 +148,13 @@ def _cmd_gap(args: argparse.Namespace) -> int:
         raise StudyError(f"gap takes a singularly perturbed plant (Theorem 2, Algorithm 1); {plant.name} is a "
                          "clustered network")
     paths = _output_paths(args.out, args.force) if args.out else None
-    settings = LearningSettings(n_intervals=args.samples)
+    if args.band is not None and args.band_per_eps:
+        raise StudyError("give --band or --band-per-eps, not both")
+    settings = LearningSettings(n_intervals=args.samples, band=args.band)
     with open_executor(workers=args.workers, scheduler=args.scheduler) as executor:
         result = eps_sweep(plant, args.eps, seeds=args.seeds, settings=settings, z_weight=args.z_weight,
-                           executor=executor, progress=False if args.json else None, confidence=args.confidence)
+                           band_rule="per-eps" if args.band_per_eps else "fixed", executor=executor,
+                           progress=False if args.json else None, confidence=args.confidence)
     data = result.to_dict()
     if paths is not None:
         data["out"] = _write_outputs(result, data, paths, args.force)
@@ -176,6 +185,9 @@ def _print_text(result: Any, data: dict[str, Any], plant: Any) -> None:
     print(f"sptoolbox gap: {result.system}, {len(result.values)} eps values x {len(result.seeds)} seeds "
           f"({n_learn} learning runs, {len(result.values)} reference points; "
           f"{result.executor}, {result.seconds:.1f} s)")
+    band = result.config["band"]
+    print("  exploration band: " + ("the default band of each eps" if band == "per-eps" else
+                                    f"{band[0]:.4g} to {band[1]:.4g} rad/s for every eps"))
     header = ("eps", "||K_learned - Kbar|| mean [min, max]", "||K(eps) - Kbar||", "|J(Kbar) - Jbar|",
               "|J_comp - J_opt|", "eps* learned (min)", "failed")
     lines = [header]

@@ -54,9 +54,13 @@ def _process_context() -> Any:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+# Seconds to wait for a Dask scheduler to answer before giving up.
+SCHEDULER_TIMEOUT = 10.0
+
+
 @contextmanager
 def open_executor(workers: int | None = None, scheduler: str | None = None, *,
-                  timeout: float = 10.0) -> Iterator[Executor]:
+                  timeout: float | None = None) -> Iterator[Executor]:
     """The executor for ``--workers`` / ``--scheduler``, shut down on exit.
 
     Parameters
@@ -66,8 +70,8 @@ def open_executor(workers: int | None = None, scheduler: str | None = None, *,
     scheduler : str, optional
         Address of a running ``dask.distributed`` scheduler (e.g. ``tcp://10.0.0.5:8786``); takes precedence
         over ``workers`` (the cluster's workers run the tasks).
-    timeout : float
-        Seconds to wait for the scheduler to answer.
+    timeout : float, optional
+        Seconds to wait for the scheduler to answer (default :data:`SCHEDULER_TIMEOUT`, 10 s).
 
     Yields
     ------
@@ -88,7 +92,7 @@ def open_executor(workers: int | None = None, scheduler: str | None = None, *,
         except ImportError:
             raise StudyError("--scheduler needs dask.distributed: pip install 'sptoolbox[dask]'") from None
         try:
-            client = Client(scheduler, timeout=timeout)
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT if timeout is None else timeout)
         except (OSError, TimeoutError) as exc:
             raise ComputationError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
         try:

@@ -52,18 +52,18 @@ EPS_COLUMNS = (
     "study", "system", "eps", "seed", "status", "error", *_LEARNED_COLUMNS,
     "K_exact_slow_gap", "dK_first_order_norm", "dK_second_order_residual", "Jbar", "J_slow_on_full",
     "J_slow_on_full_gap", "J_composite", "J_full_opt", "J_composite_gap",
-    "K_learned", "Kbar", "K_exact_slow", "dK_first_order", "reference_error", "warnings",
+    "K_learned", "Kbar", "K_exact_slow", "dK_first_order", "reference_error", "reference_warnings", "warnings",
 )
 _EPS_MODEL_STATS = ("K_exact_slow_gap", "dK_first_order_norm", "dK_second_order_residual", "Jbar", "J_slow_on_full",
                     "J_slow_on_full_gap", "J_composite", "J_full_opt", "J_composite_gap")
 _Q_COLUMNS = (
     "study", "system", "q", "eps", "seed", "status", "error", *_LEARNED_COLUMNS,
     "lambda_min_Q", "learning_error_term", "thm3_margin", "Jbar", "J_slow_on_full", "eps_star_Kbar",
-    "K_learned", "Kbar", "reference_error", "warnings",
+    "K_learned", "Kbar", "reference_error", "reference_warnings", "warnings",
 )
 _LENGTH_COLUMNS = (
     "study", "system", "n_intervals", "eps", "seed", "status", "error", *_LEARNED_COLUMNS,
-    "Jbar", "J_slow_on_full", "K_learned", "Kbar", "reference_error", "warnings",
+    "Jbar", "J_slow_on_full", "K_learned", "Kbar", "reference_error", "reference_warnings", "warnings",
 )
 
 
@@ -196,7 +196,18 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _reference_task(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
-    """Model-based columns of one sweep point; each part that fails leaves its columns out and says why."""
+    """Model-based columns of one sweep point, warnings (e.g. an overflowing Chang iteration) kept in the row."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = _references(plant, parts)
+    text = _warnings_text(caught)
+    if text:
+        out["reference_warnings"] = text
+    return out
+
+
+def _references(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
+    """Each part that fails leaves its columns out and says why in ``reference_error``."""
     from ..certify import eps_star
     from ..reference import composite_control, cost_of_gain, full_lqr, gain_perturbation, slow_gain_cost, slow_lqr
 
@@ -469,6 +480,7 @@ def eps_sweep(
     settings: Any = None,
     z_weight: float | None = None,
     Q_full: Any = None,
+    band_rule: str = "fixed",
     executor: Executor | None = None,
     progress: bool | None = False,
     confidence: float = 0.95,
@@ -500,6 +512,13 @@ def eps_sweep(
     z_weight, Q_full : optional
         Full-state weight for the composite controller and the full optimum (see :func:`with_z_weight`);
         default the plant's ``Q_full``.
+    band_rule : {"fixed", "per-eps"}
+        Exploration band when ``settings.band`` is not given. ``"fixed"`` (default): one band for every eps, the
+        default band (:func:`sptoolbox.workflow.exploration_band`) of the largest eps, which is below the fast
+        bandwidth of every smaller eps too. Theorem 2 compares learning runs of one experiment: with a band
+        that follows eps (``"per-eps"``, what ``sptoolbox learn --eps`` picks) the exploration frequencies grow
+        like ``1 / eps`` until a slow-side cap, the fast states lag the slow manifold by ``O(eps * omega)``, and the
+        learned gap stops shrinking with eps on that range (measured: docs/gap.md).
     executor : concurrent.futures.Executor, optional
         Where the tasks run (default: serially in this process).
     progress : bool or None
@@ -527,6 +546,13 @@ def eps_sweep(
     seed_list = _seed_list(seeds)
     base = _settings(settings)
     plants = [with_z_weight(_check_plant(family(e), f"system_family({e:g})"), z_weight, Q_full) for e in values]
+    if band_rule not in ("fixed", "per-eps"):
+        raise StudyError(f"band_rule must be 'fixed' or 'per-eps'; got {band_rule!r}")
+    if base.band is None and band_rule == "fixed":
+        from ..workflow import exploration_band
+
+        largest = int(np.argmax(values))
+        base = dataclasses.replace(base, band=tuple(float(b) for b in exploration_band(plants[largest], "slow")))
     rows, seconds, task_seconds, where = _run_study(
         study="eps", parameter="eps", system=name, values=values, plants=plants,
         settings_of=lambda i, seed: dataclasses.replace(base, seed=seed), seeds=seed_list,
@@ -535,7 +561,8 @@ def eps_sweep(
     slopes = {k: _pooled(rows, "eps", col, confidence, per_value=k != "K_learned") for k, col in SLOPE_COLUMNS.items()}
     extra = {k: _pooled(rows, "eps", col, confidence, per_value=k != "J_learned")
              for k, col in _EXTRA_SLOPE_COLUMNS.items()}
-    config = {"learner": learner, "settings": _settings_dict(base), "Q_full": plants[0].design.Q_full.tolist(),
+    config = {"learner": learner, "settings": _settings_dict(base),
+              "band": "per-eps" if base.band is None else list(base.band), "Q_full": plants[0].design.Q_full.tolist(),
               "R_full": plants[0].design.R_full.tolist(), "confidence": confidence, "norm": "Frobenius",
               "slope_columns": dict(SLOPE_COLUMNS), "extra_slope_columns": dict(_EXTRA_SLOPE_COLUMNS)}
     return SweepResult(study="eps", system=name, parameter="eps", values=values, seeds=seed_list, rows=rows,
