@@ -10,6 +10,7 @@ from __future__ import annotations
 from . import baseline as baseline  # noqa: F401  (registers the paper-style baseline case)
 from . import chow_kokotovic as chow_kokotovic  # noqa: F401  (registers the Section 7.1 cases)
 from . import large_networks as large_networks  # noqa: F401  (registers the 1,000-agent cases)
+from . import gap as gap  # noqa: F401  (registers the issue 7 gap-study case)
 from . import networks as networks  # noqa: F401  (registers the network cases)
 from ._harness import (
     CASES,
