@@ -72,7 +72,7 @@ nav:
       - Clustered networks: networks.md
       # ----- NAV SLOTS FOR PAGES THAT ARE NOT ON MAIN YET (lead: uncomment each line when its page is merged) -----
       # - Output feedback: output.md          # issue 6 (docs/output.md)
-      # - Gap studies and Dask: gap.md        # issue 7 (docs/gap.md)
+      - Gap studies and Dask: gap.md
       # - Reliability: reliability.md         # issue 10 (docs/reliability.md)
       # ----- END OF NAV SLOTS -----
       - Examples: examples.md
@@ -93,6 +93,7 @@ nav:
       - sptoolbox.sim: api/sim.md
       - sptoolbox.learn: api/learn.md
       - sptoolbox.certify: api/certify.md
+      - sptoolbox.study: api/study.md
       - sptoolbox.workflow: api/workflow.md
       - sptoolbox.paper: api/paper.md
       - sptoolbox.report: api/report.md

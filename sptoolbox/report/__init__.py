@@ -7,6 +7,7 @@ report of ``sptoolbox reproduce``.
 
 from ._figures import plot_convergence as plot_convergence
 from ._figures import save_figure as save_figure
+from ._gap_figures import plot_gap_study as plot_gap_study
 from ._paper_figures import closed_loop_response as closed_loop_response
 from ._paper_figures import figure_cluster_convergence as figure_cluster_convergence
 from ._paper_figures import figure_eps_stability as figure_eps_stability
@@ -26,6 +27,7 @@ __all__ = [
     "figure_slow_state",
     "network_initial_state",
     "plot_convergence",
+    "plot_gap_study",
     "quick_mode",
     "save_figure",
     "script_arguments",
