@@ -133,7 +133,7 @@ _LEARNER_TEXT = {
 
 
 def _cmd_learn(args: argparse.Namespace) -> int:
-    from .errors import ModelError
+    from .errors import DataError, ModelError
     from .models import NetworkPlant, load_model
     from .workflow import learn_from_data, run_learning
 
@@ -156,8 +156,12 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             raise ModelError("--data is supported for the slow and full learners of SP plants")
         design_plant = load_model(args.design) if args.design else plant
         traj = Trajectory.load(args.data)
-        run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
-                              discard=args.discard or 0.0, settings=_settings(args))
+        try:
+            run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
+                                  discard=args.discard or 0.0, settings=_settings(args))
+        except DataError as exc:
+            # The loader names the file in its messages; the learner, which sees arrays, cannot: add it.
+            raise type(exc)(f"{args.data}: {exc}") from None
     else:
         if args.design:
             import dataclasses
@@ -210,11 +214,37 @@ def _fmt(x: Any) -> str:
     return x if isinstance(x, str) else f"{x:.6g}"
 
 
+def check_output(path: str, force: bool, what: str = "output file") -> None:
+    """Refuse an output that exists (without ``--force``) or whose folder is missing, before any work is done.
+
+    The writers check again when they write (atomically, never clobbering without ``force``); this only makes a
+    command fail in a second rather than after a long computation.
+
+    Raises
+    ------
+    OutputError
+    """
+    import os
+
+    from .errors import OutputError
+
+    if os.path.isdir(path):
+        raise OutputError(f"{path}: is a directory; expected the name of the {what} to write")
+    if os.path.exists(path) and not force:
+        raise OutputError(f"{path} already exists; pass --force to replace it (or choose another {what})")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise OutputError(f"cannot write {path}: folder {folder} does not exist")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .errors import ModelError
     from .models import NetworkPlant, load_model
+    from .trajectory import Trajectory
     from .workflow import simulate_experiment
 
+    Trajectory.format_of(args.out)
+    check_output(args.out, args.force, "data file")
     plant = load_model(args.system, eps=args.eps)
     if isinstance(plant, NetworkPlant):
         raise ModelError("simulate writes the experiment of the slow/full learners of SP plants; for a network use "
@@ -245,6 +275,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from .reference import slow_gain_cost
     from .workflow import LearningSettings, run_learning
 
+    if not args.no_figure:
+        check_output(args.figure, args.force, "figure")
     plant = load_model("chow-kokotovic", eps=args.eps)
     s, d = plant.system, plant.design
     slow_run = run_learning(plant, "slow", LearningSettings(seed=args.seed))

@@ -19,6 +19,7 @@ __all__ = [
     "ModelFileError",
     "DataError",
     "RankError",
+    "OutputError",
     "NotFittedError",
     "ComputationError",
     "ConvergenceError",
@@ -52,6 +53,11 @@ class DataError(SptoolboxError, ValueError):
 
 class RankError(DataError):
     """The data do not satisfy the rank condition of the off-policy iteration."""
+
+
+class OutputError(SptoolboxError, ValueError):
+    """An output file cannot be written as asked: it exists (and overwriting was not allowed), or its folder
+    is missing."""
 
 
 class NotFittedError(SptoolboxError, ValueError, AttributeError):

@@ -9,8 +9,9 @@ File formats
 CSV
     One header row, then one row per time stamp, numbers written with ``'%.17g'`` so that a round trip is
     exact. Columns ``t``, ``y1 .. yr``, ``x1 .. xn``, ``u1 .. um`` (only the groups that are present, in that
-    order when written; any order is accepted when read). CSV does not carry the ``interval`` metadata: use
-    NPZ to keep it.
+    order when written; any order is accepted when read). Every line ends with a newline: a file whose last
+    line does not is refused as possibly truncated. CSV does not carry the ``interval`` metadata: use NPZ to
+    keep it.
 NPZ
     ``numpy.savez`` archive with arrays ``t``, ``u``, ``y`` and/or ``x``, and the scalar ``interval`` when
     set.
@@ -99,7 +100,7 @@ class Trajectory:
         if np.any(steps <= 0):
             k = int(np.flatnonzero(steps <= 0)[0])
             raise DataError(
-                f"t must be strictly increasing; t[{k + 1}] = {t[k + 1]!r} follows t[{k}] = {t[k]!r}"
+                f"t must be strictly increasing; t[{k + 1}] = {float(t[k + 1])!r} follows t[{k}] = {float(t[k])!r}"
             )
         object.__setattr__(self, "t", _freeze(t))
 
@@ -166,8 +167,8 @@ class Trajectory:
         worst = int(np.argmax(np.abs(steps - h)))
         if abs(steps[worst] - h) > tol:
             raise DataError(
-                f"time stamps are not evenly spaced: step {worst} is {steps[worst]!r} s, "
-                f"the mean step is {h!r} s"
+                f"time stamps are not evenly spaced: step {worst} (t = {float(self.t[worst])!r} to "
+                f"{float(self.t[worst + 1])!r} s) is {float(steps[worst])!r} s, the mean step is {float(h)!r} s"
             )
         return float(h)
 
@@ -220,6 +221,17 @@ class Trajectory:
             tmp.unlink(missing_ok=True)
             raise
         return path
+
+    @staticmethod
+    def format_of(path: str | os.PathLike[str]) -> str:
+        """The file format ``".csv"`` or ``".npz"`` of ``path``, from its extension (case-insensitive).
+
+        Raises
+        ------
+        DataError
+            Any other extension.
+        """
+        return _suffix(Path(path))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
@@ -368,6 +380,12 @@ def _read_csv(path: Path) -> Trajectory:
     groups = _parse_header(path, header)
     if not body.strip():
         raise DataError(f"{path}: the file has a header but no data rows")
+    if not text.endswith(("\n", "\r")):
+        # A file cut short mid-number still parses (-0.4977 becomes -0.4): refuse rather than learn from it.
+        raise DataError(
+            f"{path}: line {text.count(chr(10)) + 1}: the file does not end with a newline, so its last line may "
+            "have been cut short (a truncated file?); if the file is complete, end it with a newline"
+        )
     try:
         # Fast path: numpy's C parser. Anything irregular falls through to the row-by-row reader, which
         # finds the offending line and says what is wrong with it.

@@ -92,8 +92,14 @@ def learner_weights(design: Design, learner: LearnerKind, n_slow: int) -> dict[s
     return {"Q": design.Q_full, "R": design.R_full, "K0": K0}
 
 
-def _check_initial_gain(plant: Plant, learner: LearnerKind, K0: np.ndarray | None) -> np.ndarray:
-    """Kleinman needs a stabilizing K0: refuse up front when there is none (the model is at hand here)."""
+def _check_initial_gain(
+    plant: Plant, learner: LearnerKind, K0: np.ndarray | None, *, behaviour: bool = False
+) -> np.ndarray:
+    """Kleinman needs a stabilizing K0: refuse up front when there is none (the model is at hand here).
+
+    With ``behaviour``, K0 is also the behaviour policy of a simulated experiment: for the slow learner it must
+    then stabilize the full plant too, not only the slow model.
+    """
     s = plant.system
     if learner == "slow":
         A, B, what, key = s.slow().A, s.slow().B, "slow model (As, Bs)", "K0"
@@ -107,13 +113,27 @@ def _check_initial_gain(plant: Plant, learner: LearnerKind, K0: np.ndarray | Non
                 f"the {what} is not Hurwitz (max Re eig {margin:.4g}) and the design table has no {key}: "
                 f"give a stabilizing initial gain {key} of shape ({m}, {dim})"
             )
-        return np.zeros((m, dim))
-    margin = hurwitz_margin(A - B @ K0)
-    if not is_hurwitz(A - B @ K0, margin):
-        raise AssumptionError(
-            f"{key} does not stabilize the {what} (max Re eig of the closed loop {margin:.4g}); "
-            "Kleinman's iteration needs a stabilizing initial gain"
-        )
+        K0 = np.zeros((m, dim))
+    else:
+        margin = hurwitz_margin(A - B @ K0)
+        if not is_hurwitz(A - B @ K0, margin):
+            raise AssumptionError(
+                f"{key} does not stabilize the {what} (max Re eig of the closed loop {margin:.4g}); "
+                "Kleinman's iteration needs a stabilizing initial gain"
+            )
+    if behaviour and learner == "slow":
+        # The data come from the full plant under u = -K0 y + e(t): a K0 that stabilizes the slow model but not
+        # the full plant at this eps (eps above the eps* of K0) would drive the experiment unbounded.
+        full = s.full()
+        Acl = full.A - full.B @ K0 @ s.T
+        margin = hurwitz_margin(Acl)
+        if not is_hurwitz(Acl, margin):
+            gain = f"{key} = 0 (no {key} in the design table)" if not np.any(K0) else key
+            raise AssumptionError(
+                f"{gain} stabilizes the slow model but not the full plant at eps = {s.eps:g} (max Re eig of the "
+                f"full closed loop {margin:.4g}): the behaviour policy u = -K0 y + e(t) would drive the experiment "
+                "unbounded; give a K0 that stabilizes the full plant (see `sptoolbox certify` for its eps*)"
+            )
     return np.asarray(K0, dtype=float)
 
 
@@ -220,6 +240,7 @@ class LearningRun:
             "unknowns": int(L.unknowns_),
             "rank": int(L.rank_),
             "condition": float(L.condition_),
+            "residual": _num(L.residual_),
             "exploration_time": float(L.exploration_time_),
             "interval": float(L.interval_),
             "discard": float(self.discard),
@@ -327,7 +348,7 @@ def simulate_experiment(
     settings = settings or LearningSettings()
     s = plant.system
     weights = learner_weights(plant.design, learner, s.n_slow)
-    weights["K0"] = _check_initial_gain(plant, learner, weights["K0"])
+    weights["K0"] = _check_initial_gain(plant, learner, weights["K0"], behaviour=True)
     dim = s.n_slow if learner == "slow" else s.n_states
     unknowns = dim * (dim + 1) // 2 + dim * s.n_inputs
     band = settings.band or exploration_band(plant, learner)
@@ -392,6 +413,24 @@ def run_learning(
                        exploration=exploration, discard=discard, **verdict)
 
 
+def _check_data_columns(trajectory: Trajectory, learner: LearnerKind, weights: dict[str, Any]) -> None:
+    """Data and design must agree on the sizes; say so in terms of the file's columns, not of Q and R."""
+    sig = "y" if learner == "slow" else "x"
+    what = "slow states" if learner == "slow" else "states"
+    r, m = np.shape(weights["Q"])[0], np.shape(weights["R"])[0]
+    have = getattr(trajectory, sig).shape[1]
+    if have != r:
+        raise DataError(
+            f"the data have {have} {sig} column(s) ({sig}1..{sig}{have}) but the design has {r} {what} "
+            f"(Q is {r} x {r}): expected columns {sig}1..{sig}{r}"
+        )
+    if trajectory.n_inputs != m:
+        raise DataError(
+            f"the data have {trajectory.n_inputs} input column(s) (u1..u{trajectory.n_inputs}) but the design has "
+            f"{m} input(s) (R is {m} x {m}): expected columns u1..u{m}"
+        )
+
+
 def learn_from_data(
     trajectory: Trajectory,
     design: Design | Plant,
@@ -434,6 +473,7 @@ def learn_from_data(
         design = design.design
     n_slow = design.Q.shape[0]
     weights = learner_weights(design, learner, n_slow)
+    _check_data_columns(trajectory, learner, weights)
     if weights["K0"] is None and plant is not None:
         weights["K0"] = _check_initial_gain(plant, learner, None)
     if Tcal is not None:

@@ -35,6 +35,7 @@ _FITTED = frozenset(
         "exploration_time_",
         "interval_",
         "learn_time_",
+        "residual_",
     }
 )
 
@@ -95,6 +96,11 @@ class OffPolicyADP:
         Learning interval used, in seconds.
     learn_time_ : float
         Wall-clock seconds spent in :meth:`fit` (``time.perf_counter``).
+    residual_ : float
+        Relative residual ``||Theta_k theta - Phi_k|| / ||Phi_k||`` of the last least-squares solve (the
+        ``relative_residual`` of the last ``history_`` record). Near zero for noise-free data from an LTI plant
+        in this signal (quadrature error only); measurement noise, an O(eps) model mismatch or a transient left
+        in the data raise it, so it says how far the data are from the model the learner assumes.
     """
 
     _signal_attr: ClassVar[str | None] = None
@@ -225,6 +231,7 @@ class OffPolicyADP:
         self._data = data  # condition_ is computed from it on first access
         self.exploration_time_ = data.exploration_time
         self.interval_ = data.interval
+        self.residual_ = float(result.history[-1].relative_residual)
         self.learn_time_ = time.perf_counter() - start
         return self
 

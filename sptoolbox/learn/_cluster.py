@@ -231,6 +231,8 @@ class DecentralizedClusterADP(ClusterADP):
     rank_, condition_ : int, float
         Smallest rank and largest condition number over the clusters.
     exploration_time_, interval_, learn_time_ : float
+    residual_ : float
+        Largest final relative residual over the clusters.
     """
 
     _fitted_attrs = OffPolicyADP._fitted_attrs | {"gains_", "n_iter_per_cluster_"}
@@ -307,6 +309,8 @@ class DecentralizedClusterADP(ClusterADP):
         self._datas = datas
         self.exploration_time_ = datas[0].exploration_time
         self.interval_ = datas[0].interval
+        # The worst cluster's final relative residual (each cluster's is in its history_).
+        self.residual_ = float(max(h[-1].relative_residual for h in histories))
         self.learn_time_ = time.perf_counter() - start
         return self
 

@@ -169,9 +169,12 @@ def _check_time(t: np.ndarray) -> float:
     spacing = (t[-1] - t[0]) / (t.size - 1)
     spread = float(np.max(np.abs(dt - spacing)) / spacing)
     if spread > _TIME_RTOL:
+        # Name the worst step: a gap of dropped samples is then found at once in the file.
+        k = int(np.argmax(np.abs(dt - spacing)))
         raise DataError(
             f"time stamps are unevenly spaced: spacing ranges from {dt.min():.6g} to {dt.max():.6g} s "
-            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}); resample to a uniform grid"
+            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}; the worst step is {dt[k]:.6g} s from t[{k}] = "
+            f"{t[k]:.6g} to t[{k + 1}] = {t[k + 1]:.6g} s, e.g. dropped samples); resample to a uniform grid"
         )
     return float(spacing)
 

@@ -13,6 +13,28 @@ import numpy as np
 from ..errors import DimensionError, ModelError, ModelFileError
 
 
+def first_text(value: Any) -> str | bytes | None:
+    """The first string found in a (nested) value, or None.
+
+    numpy converts numeric strings (``"0.4"``) to floats without complaint; a model file that quotes its numbers
+    is malformed (and ``eps = "0.01"`` is refused already), so matrices refuse them too instead of guessing.
+    """
+    if isinstance(value, str | bytes):
+        return value
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "US":
+            return value.flat[0] if value.size else None
+        if value.dtype.kind != "O":
+            return None
+        value = value.ravel().tolist()
+    if isinstance(value, list | tuple):
+        for item in value:
+            found = first_text(item)
+            if found is not None:
+                return found
+    return None
+
+
 def as_matrix(value: Any, name: str) -> np.ndarray:
     """Return ``value`` as a 2-D float array (a copy), refusing non-finite entries.
 
@@ -27,6 +49,9 @@ def as_matrix(value: Any, name: str) -> np.ndarray:
     -------
     ndarray of shape (rows, cols)
     """
+    text = first_text(value)
+    if text is not None:
+        raise ModelError(f"{name} must be a numeric matrix; found the string {text!r} in it")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -44,6 +69,9 @@ def as_matrix(value: Any, name: str) -> np.ndarray:
 
 def as_vector(value: Any, name: str) -> np.ndarray:
     """Return ``value`` as a 1-D finite float array (a read-only copy)."""
+    text = first_text(value)
+    if text is not None:
+        raise ModelError(f"{name} must be a numeric vector; found the string {text!r} in it")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -94,6 +122,8 @@ def weight_matrix(value: Any, size: int, name: str, *, definite: bool) -> np.nda
     ndarray of shape (size, size)
     """
     if np.ndim(value) == 0:
+        if isinstance(value, str | bytes):
+            raise ModelError(f"{name} must be a number or a matrix; found {value!r}")
         try:
             arr = np.array(value, dtype=float)
         except (TypeError, ValueError):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import secrets
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -104,7 +104,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         )
     if kind == "clustered_network":
         return parse_network(data, source=source, eps=eps)
-    if kind not in _OPTIONAL:
+    if not isinstance(kind, str) or kind not in _OPTIONAL:
         raise ModelFileError(
             f"{source}: unknown kind {kind!r}; expected one of 'singularly_perturbed', 'lti', 'clustered_network'"
         )
@@ -290,9 +290,12 @@ def atomic_write_text(path: Path, text: str, *, overwrite: bool) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename, so nothing half-written remains."""
     if path.exists() and not overwrite:
         raise ModelFileError(f"{path}: exists; refusing to overwrite it (pass overwrite=True, or --force)")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    # Exclusive creation of a random name rather than mkstemp: mkstemp makes the file 0600, and the rename
+    # would hand that to the user's model file instead of the usual umask permissions.
+    tmp = os.path.join(path.parent or ".", f".{path.name}.{secrets.token_hex(6)}.tmp")
+    fh = open(tmp, "x", encoding="utf-8")  # outside the try: if creation fails there is nothing to clean up
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with fh:
             fh.write(text)
         os.replace(tmp, path)
     except BaseException:

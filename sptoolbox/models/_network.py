@@ -31,7 +31,7 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from ..errors import AssumptionError, DimensionError, ModelError, ModelFileError, SptoolboxError
-from ._checks import as_matrix, as_vector, check_model_table, check_shape, check_square, weight_matrix
+from ._checks import as_matrix, as_vector, check_model_table, check_shape, check_square, first_text, weight_matrix
 from ._decompose import SPDecomposition, decompose
 from ._lti import LTISystem
 from ._sp import check_eps
@@ -70,6 +70,9 @@ def _fmt_edge(row: np.ndarray) -> str:
 
 def _integer_array(values: Any, what: str) -> np.ndarray:
     """Agent indices as int64, refusing bools, non-integral floats and non-numbers."""
+    text = first_text(values)
+    if text is not None:
+        raise ModelError(f"{what} must be integer agent indices; found the string {text!r}")
     arr = np.asarray(values)
     if arr.dtype == bool:
         raise ModelError(f"{what} must be integer agent indices; found booleans")
@@ -274,6 +277,9 @@ class ClusteredNetwork:
 
     @staticmethod
     def _check_edges(raw: Any, n: int) -> np.ndarray:
+        text = first_text(raw)
+        if text is not None:
+            raise ModelError(f"edges must be a list of [i, j, weight] triples of numbers; found the string {text!r}")
         try:
             arr = np.array(raw, dtype=float)
         except (TypeError, ValueError):
@@ -526,7 +532,7 @@ class ClusteredNetwork:
         if eps == 0:
             raise ModelError(
                 "the network has no inter-cluster edges: the clusters are decoupled and eps = 0; "
-                "pass eps_override to choose a scaling"
+                "choose a scaling with eps_override (eps = ... in a model file)"
             )
         return eps
 

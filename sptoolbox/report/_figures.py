@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from collections.abc import Sequence
 from typing import Any
 
@@ -76,8 +76,9 @@ def plot_convergence(
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
-    os.close(fd)
+    # A fresh name in the same folder (so the rename is atomic), not mkstemp: a mkstemp file is 0600 and the
+    # figure would keep those permissions after the rename.
+    tmp = os.path.join(folder, f".fig-{secrets.token_hex(6)}{suffix}")
     try:
         fig.savefig(tmp, dpi=120)
         os.replace(tmp, path)

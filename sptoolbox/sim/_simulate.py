@@ -190,6 +190,14 @@ def simulate(
 
     def blew_up(when: str) -> ComputationError:
         spectral = float(np.max(np.linalg.eigvals(Acl).real))
+        if spectral < 0:
+            # A Hurwitz loop driven by a bounded input stays bounded: this is floating-point overflow (an
+            # exploration amplitude or x0 near the limits of double precision), not an unstable behaviour policy.
+            return ComputationError(
+                f"the simulation overflowed {when} although the closed loop is stable (largest eigenvalue real "
+                f"part {spectral:.4g}): the exploration amplitude or x0 (scale {scale:.3g}) is beyond what double "
+                "precision can propagate; scale the experiment down"
+            )
         who = (
             "the open-loop plant is unstable"
             if K is None

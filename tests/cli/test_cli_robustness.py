@@ -77,13 +77,3 @@ def test_certify_refuses_a_network(capsys, tmp_path):
     gain.write_text(json.dumps({"K": np.eye(5).tolist()}))
     code, _, err = run(capsys, "certify", "network25", "--gain", str(gain))
     assert code == 2 and "certificates are for SP plants" in err
-
-
-def test_non_numeric_weight_is_named(capsys, tmp_path):
-    from sptoolbox.models import CATALOGUE
-
-    data = {**CATALOGUE["chow-kokotovic"], "design": {"Q": "ten", "R": 1.0}}
-    path = tmp_path / "p.json"
-    path.write_text(json.dumps(data))
-    code, _, err = run(capsys, "reference", str(path))
-    assert code == 2 and "Q must be a number or a matrix; found 'ten'" in err

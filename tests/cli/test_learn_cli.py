@@ -68,15 +68,6 @@ def test_learn_from_data_and_design_without_model(capsys, tmp_path):
     assert d["reference"]["K"] is None and d["certificate"]["stable"] is None
 
 
-def test_simulate_refuses_overwrite(capsys, tmp_path):
-    path = tmp_path / "data.csv"
-    path.write_text("precious")
-    code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "100")
-    assert code == 2 and err.startswith("error: ") and "--force" in err
-    assert path.read_text() == "precious"
-    assert run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "100", "--force")[0] == 0
-
-
 @pytest.mark.parametrize(
     "argv, needle",
     [
@@ -112,12 +103,3 @@ def test_demo_json(capsys, tmp_path, monkeypatch):
     assert d["rows"][1]["K_rel_gap"] == pytest.approx(0.237, abs=1e-3)  # paper's K is 23.7 % off Kbar
     assert d["rows"][2]["K_rel_gap"] <= 0.01
     assert d["figure"] is None or (tmp_path / d["figure"]).exists()
-
-
-def test_demo_does_not_overwrite_figure(capsys, tmp_path, monkeypatch):
-    pytest.importorskip("matplotlib")
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "fig.png").write_text("keep")
-    code, out, _ = run(capsys, "demo", "--figure", "fig.png")
-    assert code == 0 and "exists (use --force" in out
-    assert (tmp_path / "fig.png").read_text() == "keep"

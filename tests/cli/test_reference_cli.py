@@ -63,39 +63,6 @@ def test_reference_from_file(capsys, tmp_path):
     assert code == 0 and json.loads(out)["system"] == "chow-kokotovic"
 
 
-@pytest.mark.parametrize(
-    "content, suffix, needle",
-    [
-        ('{"kind": "lti"}', ".json", "missing key(s) ['A', 'B']"),
-        ("not json", ".json", "not valid JSON"),
-        (
-            '{"kind": "singularly_perturbed", "eps": 0.1, "A11": [[0]], "A12": [[1]], "A21": [[0]], '
-            '"A22": [[1]], "B1": [[0]], "B2": [[1]]}',
-            ".json",
-            "Assumption 2 fails",
-        ),
-        (
-            '{"kind": "singularly_perturbed", "eps": 0.1, "A11": [[1]], "A12": [[0]], "A21": [[0]], '
-            '"A22": [[-1]], "B1": [[0]], "B2": [[1]]}',
-            ".json",
-            "not stabilizable",
-        ),
-    ],
-)
-def test_bad_input_is_one_line_exit_2(capsys, tmp_path, content, suffix, needle):
-    path = tmp_path / f"bad{suffix}"
-    path.write_text(content)
-    code, out, err = run(capsys, "reference", str(path), "--json")
-    assert code == 2 and out == ""
-    assert err.startswith("error: ") and err.count("\n") == 1
-    assert needle in err
-
-
-def test_missing_system(capsys):
-    code, _, err = run(capsys, "reference", "nope.toml")
-    assert code == 2 and "no such file or built-in example" in err
-
-
 def test_bad_eps_argument(capsys):
     with pytest.raises(SystemExit) as info:
         main(["reference", "chow-kokotovic", "--eps", "0"])

@@ -402,14 +402,9 @@ def test_parse_network_round_trip_and_catalogue_entry():
 @pytest.mark.parametrize(
     ("change", "match"),
     [
-        ({"A": [[0.0]]}, r"m\.toml: unknown key\(s\) \['A'\] for kind 'clustered_network'; allowed: \['B', "),
-        ({"clusters": None}, r"m\.toml: missing key\(s\) \['clusters'\]"),
-        ({"edges": [[0, 1, 1.0], [0, 1, 2.0]]}, r"m\.toml: edge 1 \[0, 1, 2\] duplicates edge 0"),
-        ({"design": {"Q_cluster": [1.0, np.eye(2).tolist()]}}, r"m\.toml: Incompatible dimensions of Q_cluster\[1\]"),
-        ({"design": {"R": [[1.0]]}}, r"m\.toml: Incompatible dimensions of R; expected \(2, 2\)"),
-        ({"design": 3}, r"m\.toml: design must be a table"),
+        # Model-file cases (unknown and missing keys, bad edges, B, design weights) are in tests/test_bad_input.py,
+        # through load_model and the CLI; this one only parse_network itself can see.
         ({"kind": "lti"}, r"m\.toml: parse_network reads kind 'clustered_network'"),
-        ({"B": [[1.0]]}, r"m\.toml: Incompatible dimensions of B; expected \(4, 4\)"),
     ],
 )
 def test_parse_network_bad_files(change, match):
