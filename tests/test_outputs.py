@@ -1,0 +1,215 @@
+"""Outputs are written atomically and never overwritten without --force (issue 10).
+
+The commands that write files are ``simulate --out`` (a trajectory) and ``demo`` (its convergence figure); in
+Python, ``save_model`` and ``plot_convergence`` too. ``learn``, ``certify``, ``qsize`` and ``reference`` write
+nothing (checked below). For each writer: an existing file is refused with exit status 2 and left intact, before
+anything is computed; ``--force`` replaces it; a failure in the middle of writing leaves neither a partial file
+nor a temporary one behind, and an existing file untouched.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+from pathlib import Path
+
+import pytest
+
+from sptoolbox.cli import main
+from sptoolbox.errors import ModelFileError
+from sptoolbox.models import load_model, save_model
+from sptoolbox.trajectory import Trajectory
+
+PRECIOUS = "precious data, not to be lost"
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def only(folder: Path) -> list[str]:
+    """Names in ``folder``: a leftover temporary file would show up here."""
+    return sorted(p.name for p in folder.iterdir())
+
+
+def umask_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def fail_if_called(*args: object, **kwargs: object) -> None:
+    raise AssertionError("the command computed before refusing its output file")
+
+
+class DiskFull(OSError):
+    pass
+
+
+# --------------------------------------------------------------------------- simulate --out
+@pytest.mark.parametrize("name", ["data.csv", "data.npz"])
+def test_simulate_refuses_an_existing_file_before_simulating(capsys, tmp_path, monkeypatch, name):
+    monkeypatch.setattr("sptoolbox.workflow.simulate_experiment", fail_if_called)
+    path = tmp_path / name
+    path.write_text(PRECIOUS)
+    code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--json")
+    assert code == 2 and out == ""
+    assert err.startswith(f"error: {path} already exists; pass --force") and err.count("\n") == 1
+    assert path.read_text() == PRECIOUS and only(tmp_path) == [name]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--out", "missing/data.csv"], "folder"),
+    (["--out", "data.txt"], "extension '.txt'"),
+    (["--out", "folder.csv"], "folder.csv: is a directory"),
+])
+def test_simulate_refuses_an_unwritable_name_before_simulating(capsys, tmp_path, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sptoolbox.workflow.simulate_experiment", fail_if_called)
+    (tmp_path / "folder.csv").mkdir()
+    code, _, err = run(capsys, "simulate", "chow-kokotovic", *argv)
+    assert code == 2 and err.startswith("error: ") and needle in err and err.count("\n") == 1
+    assert only(tmp_path) == ["folder.csv"] and not any((tmp_path / "folder.csv").iterdir())
+
+
+def test_simulate_force_replaces_the_file(capsys, tmp_path):
+    path = tmp_path / "data.csv"
+    path.write_text(PRECIOUS)
+    code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", str(path), "--samples", "100", "--force",
+                         "--json")
+    assert code == 0, err
+    assert json.loads(out)["out"] == str(path)
+    assert Trajectory.load(path).n_samples == json.loads(out)["samples"]
+    assert only(tmp_path) == ["data.csv"]
+    assert stat.S_IMODE(path.stat().st_mode) == umask_mode()
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_simulate_failing_mid_write_leaves_nothing_partial(capsys, tmp_path, monkeypatch, existing):
+    path = tmp_path / "data.npz"
+    if existing:
+        path.write_text(PRECIOUS)
+    written = []
+
+    def full_disk(fd: int) -> None:  # the payload is in the temporary file, then the disk fills up
+        written.append(fd)
+        raise DiskFull(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full_disk)
+    argv = ["simulate", "chow-kokotovic", "--out", str(path), "--samples", "100"] + (["--force"] if existing else [])
+    code, out, err = run(capsys, *argv)
+    assert written, "the writer was not reached"
+    assert code == 1 and err == "error: [Errno 28] No space left on device\n"
+    assert only(tmp_path) == (["data.npz"] if existing else [])
+    if existing:
+        assert path.read_text() == PRECIOUS
+
+
+# --------------------------------------------------------------------------- demo --figure
+def test_demo_refuses_an_existing_figure_before_learning(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sptoolbox.workflow.run_learning", fail_if_called)
+    (tmp_path / "fig.png").write_text(PRECIOUS)
+    code, out, err = run(capsys, "demo", "--figure", "fig.png", "--json")
+    assert code == 2 and out == ""
+    assert err.startswith("error: fig.png already exists; pass --force") and err.count("\n") == 1
+    assert (tmp_path / "fig.png").read_text() == PRECIOUS
+    # the default name is protected the same way
+    (tmp_path / "sptoolbox-demo-convergence.png").write_text(PRECIOUS)
+    assert run(capsys, "demo")[0] == 2
+    assert (tmp_path / "sptoolbox-demo-convergence.png").read_text() == PRECIOUS
+
+
+def test_demo_force_replaces_the_figure(capsys, tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig.png").write_text(PRECIOUS)
+    code, out, err = run(capsys, "demo", "--figure", "fig.png", "--force", "--json")
+    assert code == 0, err
+    assert json.loads(out)["figure"] == "fig.png"
+    assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert only(tmp_path) == ["fig.png"]
+    assert stat.S_IMODE((tmp_path / "fig.png").stat().st_mode) == umask_mode()
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_figure_failing_mid_write_leaves_nothing_partial(tmp_path, monkeypatch, existing):
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    from sptoolbox.learn import SlowStateADP
+    from sptoolbox.report import plot_convergence
+    from sptoolbox.workflow import LearningSettings, simulate_experiment
+
+    plant = load_model("chow-kokotovic")
+    traj, _, discard, w = simulate_experiment(plant, "slow", LearningSettings(n_intervals=300))
+    history = SlowStateADP(Q=w["Q"], R=w["R"], K0=w["K0"], discard=discard).fit(traj).history_
+    path = tmp_path / "fig.png"
+    if existing:
+        path.write_text(PRECIOUS)
+
+    def half_written(self, fname, *args, **kwargs):
+        Path(fname).write_bytes(b"\x89PNG half")  # some bytes reach the disk, then the writer dies
+        raise DiskFull(28, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", half_written)
+    with pytest.raises(DiskFull):
+        plot_convergence(history, path)
+    assert only(tmp_path) == (["fig.png"] if existing else [])
+    if existing:
+        assert path.read_text() == PRECIOUS
+
+
+# --------------------------------------------------------------------------- save_model (Python API)
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_save_model_failing_mid_write_keeps_the_old_file(tmp_path, monkeypatch, suffix):
+    plant = load_model("chow-kokotovic")
+    path = tmp_path / f"p{suffix}"
+    path.write_text(PRECIOUS)
+
+    class DiesHalfWay:
+        def __init__(self, *args, **kwargs):
+            self.fh = open(*args, **kwargs)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, text):
+            self.fh.write(text[: len(text) // 2])
+            raise DiskFull(28, "No space left on device")
+
+    monkeypatch.setattr("sptoolbox.models._files.open", DiesHalfWay, raising=False)
+    with pytest.raises(DiskFull):
+        save_model(plant, path, overwrite=True)
+    monkeypatch.undo()
+    assert path.read_text() == PRECIOUS and only(tmp_path) == [path.name]
+    with pytest.raises(ModelFileError, match="exists; refusing to overwrite"):
+        save_model(plant, path)
+    save_model(plant, path, overwrite=True)
+    assert load_model(path).system.eps == 0.01 and only(tmp_path) == [path.name]
+    assert stat.S_IMODE(path.stat().st_mode) == umask_mode()
+
+
+# --------------------------------------------------------------------------- the other commands write nothing
+@pytest.mark.parametrize("argv", [
+    ["reference", "chow-kokotovic", "--json"],
+    ["learn", "chow-kokotovic", "--samples", "300", "--json"],
+    ["certify", "chow-kokotovic", "--gain", "K.json", "--no-lmi", "--json"],
+    ["qsize", "chow-kokotovic", "--points", "3", "--learning-error", "0.5", "--json"],
+])
+def test_commands_without_an_output_option_write_nothing(capsys, tmp_path, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "K.json").write_text(json.dumps({"K": [[3.16228, 1.99620]]}))
+    code, out, err = run(capsys, *argv)
+    assert code == 0, err
+    json.loads(out)
+    assert only(tmp_path) == ["K.json"]
