@@ -339,8 +339,8 @@ CASES: list[Case] = [
       r"the data have 2 input column\(s\) \(u1\.\.u2\) but the design has 1 input\(s\) \(R is 1 x 1\)"),
     D("data-full-learner-without-x", csv(), r"the full-state learner needs the state x \(columns x1\.\.xn\); the data "
       r"have none", command=(*LEARN_DATA, "--learner", "full"), api=api_learn_data("full"), names_file=False),
-    D("data-discard-leaves-nothing", csv(lambda h, tab: (h, tab[:20])), r"discard window of 0\.2 s leaves no data: the record spans 0 "
-      r"\.\. "),
+    D("data-discard-leaves-nothing", csv(lambda h, tab: (h, tab[:20])), r"discard window of 0\.2 s leaves no "
+      r"data: the record spans 0 \.\. "),
     D("npz-no-input", npz(lambda a: {k: v for k, v in a.items() if k != "u"}), r"data\.npz: no array 'u' in the "
       r"archive"),
     D("npz-unknown-array", npz(lambda a: {**a, "z": a["y"]}), r"unknown array 'z'; expected t, u, y and/or x"),

@@ -48,7 +48,7 @@ def fail_if_called(*args: object, **kwargs: object) -> None:
     raise AssertionError("the command computed before refusing its output file")
 
 
-class DiskFull(OSError):
+class DiskFullError(OSError):
     pass
 
 
@@ -99,7 +99,7 @@ def test_simulate_failing_mid_write_leaves_nothing_partial(capsys, tmp_path, mon
 
     def full_disk(fd: int) -> None:  # the payload is in the temporary file, then the disk fills up
         written.append(fd)
-        raise DiskFull(28, "No space left on device")
+        raise DiskFullError(28, "No space left on device")
 
     monkeypatch.setattr(os, "fsync", full_disk)
     argv = ["simulate", "chow-kokotovic", "--out", str(path), "--samples", "100"] + (["--force"] if existing else [])
@@ -156,10 +156,10 @@ def test_figure_failing_mid_write_leaves_nothing_partial(tmp_path, monkeypatch, 
 
     def half_written(self, fname, *args, **kwargs):
         Path(fname).write_bytes(b"\x89PNG half")  # some bytes reach the disk, then the writer dies
-        raise DiskFull(28, "No space left on device")
+        raise DiskFullError(28, "No space left on device")
 
     monkeypatch.setattr(Figure, "savefig", half_written)
-    with pytest.raises(DiskFull):
+    with pytest.raises(DiskFullError):
         plot_convergence(history, path)
     assert only(tmp_path) == (["fig.png"] if existing else [])
     if existing:
@@ -185,10 +185,10 @@ def test_save_model_failing_mid_write_keeps_the_old_file(tmp_path, monkeypatch, 
 
         def write(self, text):
             self.fh.write(text[: len(text) // 2])
-            raise DiskFull(28, "No space left on device")
+            raise DiskFullError(28, "No space left on device")
 
     monkeypatch.setattr("sptoolbox.models._files.open", DiesHalfWay, raising=False)
-    with pytest.raises(DiskFull):
+    with pytest.raises(DiskFullError):
         save_model(plant, path, overwrite=True)
     monkeypatch.undo()
     assert path.read_text() == PRECIOUS and only(tmp_path) == [path.name]
