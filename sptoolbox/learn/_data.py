@@ -192,6 +192,26 @@ def _check_growth(t: np.ndarray, y: np.ndarray, name: str) -> None:
         )
 
 
+def _check_magnitude(M: np.ndarray, y: np.ndarray, u: np.ndarray, name: str) -> None:
+    """The interval integrals are products of samples: refuse data whose products overflow or underflow.
+
+    The learned gain does not depend on the units of the data (Kleinman's equations are homogeneous of degree 2
+    in the signal and the input), so rescaling is always possible; beyond about 1e150 the products are inf and
+    below about 1e-150 they lose their digits in the subnormal range.
+    """
+    peak_y, peak_u = float(np.max(np.abs(y))), float(np.max(np.abs(u)))
+    if not np.all(np.isfinite(M)):
+        raise DataError(
+            f"the products of the data overflow double precision (max |{name}| = {peak_y:.3g}, max |u| = "
+            f"{peak_u:.3g}): rescale {name} and u by a common factor (the learned gain does not depend on it)"
+        )
+    if peak_y > 0 and float(np.max(np.abs(M), initial=0.0)) < 1e4 * np.finfo(float).tiny:
+        raise DataError(
+            f"the products of the data underflow double precision (max |{name}| = {peak_y:.3g}, max |u| = "
+            f"{peak_u:.3g}): rescale {name} and u by a common factor (the learned gain does not depend on it)"
+        )
+
+
 def _quadrature_weights(n_sub: int, h: float) -> tuple[np.ndarray, str]:
     """Weights of the n_sub + 1 samples of one interval: Simpson if n_sub is even, trapezoid otherwise."""
     if n_sub % 2 == 0:
@@ -260,7 +280,7 @@ def _gram_condition(gram: np.ndarray) -> float | None:
     import scipy.sparse.linalg as spla
 
     d = np.sqrt(np.diag(gram))
-    if not np.all(d > 0):
+    if not (np.all(d > 0) and np.all(np.isfinite(gram))):
         return None
     Gn = gram / np.outer(d, d)
     try:
@@ -292,7 +312,7 @@ def _full_rank_by_cholesky(gram: np.ndarray) -> bool:
     import scipy.linalg.lapack
 
     d = np.sqrt(np.diag(gram))
-    if not np.all(d > 0):
+    if not (np.all(d > 0) and np.all(np.isfinite(gram))):
         return False
     Gn = gram / np.outer(d, d)
     anorm = float(np.linalg.norm(Gn, 1))
@@ -311,7 +331,11 @@ def _numerical_rank(M: np.ndarray) -> tuple[int, float]:
     threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data never get here: their full
     rank is proven by :func:`_full_rank_by_cholesky` on the Gram matrix, which is much cheaper.
     """
-    norms = np.linalg.norm(M, axis=0)
+    # Scaled by the largest entry first: the column norms of data of size 1e200 would overflow (and of 1e-200
+    # underflow), and a rank decided on inf or 0 columns would be 0.
+    peak = np.max(np.abs(M), axis=0, initial=0.0)
+    peak = np.where(peak > 0, peak, 1.0)
+    norms = peak * np.linalg.norm(M / peak, axis=0)
     Mn = M / np.where(norms > 0, norms, 1.0)
     s = np.linalg.svd(Mn, compute_uv=False)
     if s.size == 0 or s[0] == 0.0:
@@ -442,6 +466,7 @@ def build_data_matrices(
     # Z = [delta_sym, I_sym, I_yu] laid out column-major once, for the rank-k update of its Gram matrix.
     Z = np.empty((n_int, 2 * n_sym + r * m), order="F")
     Z[:, :n_sym], Z[:, n_sym : 2 * n_sym], Z[:, 2 * n_sym :] = delta_sym, I_sym, I_yu
+    _check_magnitude(Z[:, n_sym:], ys, us, signal_name)
     gram = _gram(Z)
     if Z.shape[0] >= Z.shape[1] - n_sym and _full_rank_by_cholesky(gram[n_sym:, n_sym:]):
         rank, condition, well_conditioned = unknowns, None, True  # the condition number waits until asked for

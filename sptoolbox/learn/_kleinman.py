@@ -243,6 +243,10 @@ def kleinman_offpolicy(
     # fixed blocks of G and the small matrices built from K_k: each iteration costs O(unknowns^3), whatever
     # the number of intervals. Ill-conditioned iterations fall back to a QR least-squares solve.
     G = data.gram
+    # Signals beyond about 1e75 have Gram entries (fourth powers) that overflow: then only the QR path can work.
+    normal_ok = bool(np.all(np.isfinite(G)))
+    if not normal_ok:
+        G = np.zeros_like(G)  # never used for a solve, only keeps the block arithmetic below free of inf
     sl_D, sl_S, sl_U = slice(0, s), slice(s, 2 * s), slice(2 * s, 2 * s + rm)
     G_DD = G[sl_D, sl_D] * np.outer(c_off, c_off)
     G_DS = G[sl_D, sl_S] * c_off[:, None]
@@ -278,9 +282,8 @@ def kleinman_offpolicy(
         N22 *= 4.0
         GSS_q = G_SS @ q
         rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], idx)[:, 0] + G_SE.T @ q)])
-        phi2 = float(q @ GSS_q)  # ||Phi_k||^2
 
-        theta = _solve_normal(N, rhs)
+        theta = _solve_normal(N, rhs) if normal_ok else None
         if theta is None:
             C_K = _coupling_adjoint(KR, np.eye(s), idx).T  # dense (s, rm), only on this slow path
             theta = _solve_qr(data, fallback, C_K, np.kron(np.eye(r), R), q, c_off, k, unknowns)
@@ -292,8 +295,10 @@ def kleinman_offpolicy(
             + data.I_sym @ (q - 2.0 * _sym_coefficients(KR @ X, iu, ju))
             - 2.0 * data.I_yu @ (R @ X).ravel(order="F")
         )
-        residual = float(np.linalg.norm(res_vec))
-        b_norm = float(np.sqrt(max(phi2, 0.0)))
+        residual = _norm(res_vec)
+        # ||Phi_k|| from the data too, not as sqrt(q' G_SS q): the Gram entries (squares of squares of the signal)
+        # underflow to 0 or overflow to inf long before the data do, and the relative residual would be NaN.
+        b_norm = _norm(data.I_sym @ q)
 
         P = np.zeros((r, r))
         P[iu, ju] = theta[:s]
@@ -367,6 +372,15 @@ def kleinman_offpolicy(
     )
 
 
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm that neither underflows to 0 nor overflows to inf for entries far from 1 (the data's scale
+    is the user's: signals of 1e-100 have squares of 1e-200, whose sum of squares underflows)."""
+    m = float(np.max(np.abs(v), initial=0.0))
+    if not (0.0 < m < np.inf):
+        return m
+    return m * float(np.linalg.norm(v / m))
+
+
 # Reciprocal condition (LAPACK pocon, 1-norm) below which the equilibrated normal equations are not trusted:
 # cond(N) = cond(Theta)^2, so this accepts Theta up to a condition of about 1e6.
 _RCOND_MIN = 1e-12
@@ -418,7 +432,9 @@ def _solve_qr(
     R_D, R_S, R_U = R_Z[:, :s] * c_off, R_Z[:, s : 2 * s], R_Z[:, 2 * s :]
     A = np.hstack([R_D, -2.0 * (R_S @ C_K + R_U @ E)])
     b = -(R_S @ q)
-    scale = np.linalg.norm(A, axis=0)
+    peak = np.max(np.abs(A), axis=0, initial=0.0)
+    peak[peak == 0] = 1.0
+    scale = peak * np.linalg.norm(A / peak, axis=0)  # column norms that do not overflow for data of size 1e100
     scale[scale == 0] = 1.0
     theta_s, _, rank, _ = scipy.linalg.lstsq(A / scale, b, lapack_driver="gelsy", check_finite=False)
     if rank < unknowns:
