@@ -192,6 +192,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                  f"(discarded first {data['discard']:.3g} s)"),
         ("unknowns / rank", f"{data['unknowns']} / {data['rank']} (condition {data['condition']:.3g})"),
         ("iterations", f"{data['iterations']} ({'converged' if data['converged'] else 'NOT converged'})"),
+        ("regression residual", f"{_fmt(data['residual'], '.3g')} (relative, last iteration)"),
         ("learned K", fmt_matrix(data["K"])),
     ]
     if run.reference_K is not None:
@@ -210,8 +211,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _fmt(x: Any) -> str:
-    return x if isinstance(x, str) else f"{x:.6g}"
+def _fmt(x: Any, spec: str = ".6g") -> str:
+    return x if isinstance(x, str) else format(x, spec)
 
 
 def check_output(path: str, force: bool, what: str = "output file") -> None:

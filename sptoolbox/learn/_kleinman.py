@@ -36,6 +36,9 @@ __all__ = ["IterationRecord", "KleinmanResult", "kleinman_offpolicy"]
 
 # An iterate whose P has an eigenvalue below -_PSD_RTOL * ||P|| is indefinite: its K_k was not stabilizing.
 _PSD_RTOL = 1e-8
+# A relative residual above this is reported as data far from the model the learner assumes (noise-free data of
+# the paper plant at eps = 0.01 give about 1e-3: quadrature and the O(eps) mismatch).
+_NOISY_RESIDUAL = 0.02
 # On exact data Kleinman's P_k is non-increasing; growth by this factor over P_0 can only be divergence.
 _BLOWUP = 1e8
 
@@ -327,11 +330,18 @@ def kleinman_offpolicy(
 
         if min_eig < -_PSD_RTOL * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
+            rel = history[-1].relative_residual
+            # A large residual says the regression, not the gain, is at fault; with measurement noise the endpoint
+            # increments y'Py |_t^(t+T) are what suffers, and they grow with T while the noise does not.
+            hint = (
+                f"; a residual this large says the data are far from an LTI model in this signal: if it is "
+                f"measurement noise, longer learning intervals (now {data.interval:g} s) average it down"
+                if rel > _NOISY_RESIDUAL else ""
+            )
             raise ConvergenceError(
                 f"iteration {k}: P_{k} is indefinite (smallest eigenvalue {min_eig:.3g}): either {who} does not "
                 "stabilize the plant that produced the data, or the data do not follow an LTI model in this "
-                f"signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual "
-                f"{history[-1].relative_residual:.3g})",
+                f"signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual {rel:.3g}{hint})",
                 history,
             )
         if k == 0:

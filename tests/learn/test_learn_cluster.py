@@ -109,6 +109,8 @@ def test_decentralized_gains_near_decoupled_kbar(network):
     assert np.all(np.abs(gains - np.sqrt(10)) / np.sqrt(10) < 0.05), gains
     assert est.K_.shape == (4, 4) and np.count_nonzero(est.K_ - np.diag(np.diag(est.K_))) == 0
     assert est.converged_ and len(est.history_) == 4
+    # residual_: the worst cluster's final relative residual (noise-free data: quadrature and O(eps) only)
+    assert est.residual_ == max(h[-1].relative_residual for h in est.history_) and est.residual_ < 0.05
 
 
 def test_decentralized_per_cluster_weights(network):
