@@ -149,12 +149,12 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
     if args.certify and is_network:
         raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
+    design_plant = _design_plant(args.design, plant) if args.design else plant
     if args.data:
         from .trajectory import Trajectory
 
         if is_network or args.learner in ("central", "decentral"):
             raise ModelError("--data is supported for the slow and full learners of SP plants")
-        design_plant = load_model(args.design) if args.design else plant
         traj = Trajectory.load(args.data)
         try:
             run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
@@ -166,7 +166,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         if args.design:
             import dataclasses
 
-            plant = dataclasses.replace(plant, design=load_model(args.design).design)
+            plant = dataclasses.replace(plant, design=design_plant.design)
         if is_network:
             from .network_workflow import run_network_learning
 
@@ -209,6 +209,35 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"))
     print_table(rows, title="sptoolbox learn")
     return EXIT_OK
+
+
+def _design_plant(path: str, plant: Any) -> Any:
+    """The plant of a ``--design`` file, checked against SYSTEM: same kind of model, same sizes."""
+    from .errors import ModelError
+    from .models import NetworkPlant, load_model
+
+    source = load_model(path)
+    net = isinstance(source, NetworkPlant)
+    if plant is None:
+        if net:
+            raise ModelError(f"--design {path} is a clustered_network file; --data learns the slow or full gain of "
+                             "an SP plant, whose file has a [design] table for it")
+        return source
+    if net != isinstance(plant, NetworkPlant):
+        what = "a clustered_network file" if net else "a singularly perturbed / LTI plant file"
+        raise ModelError(f"--design {path} is {what}; its weights do not fit {plant.name} "
+                         f"({'a clustered network' if not net else 'an SP plant'})")
+
+    def sizes(p: Any) -> str:
+        if isinstance(p, NetworkPlant):
+            n = p.network
+            return f"{n.n_agents} agents in {n.n_clusters} clusters, state dimension {n.state_dim}"
+        s = p.system
+        return f"{s.n_slow} slow and {s.n_fast} fast states, {s.n_inputs} input(s)"
+
+    if sizes(source) != sizes(plant):
+        raise ModelError(f"--design {path} is for a plant with {sizes(source)}; {plant.name} has {sizes(plant)}")
+    return source
 
 
 def _fmt(x: Any, spec: str = ".6g") -> str:

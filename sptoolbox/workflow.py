@@ -471,6 +471,11 @@ def learn_from_data(
     if isinstance(design, Plant):
         Tcal = _transform(design) if learner == "full" else None
         design = design.design
+    if not isinstance(design, Design):
+        raise ModelError(
+            f"design must be the Design (or the Plant) of a singularly perturbed or LTI plant; found "
+            f"{type(design).__name__} (a clustered network's weights are learned with `sptoolbox learn NETWORK`)"
+        )
     n_slow = design.Q.shape[0]
     weights = learner_weights(design, learner, n_slow)
     _check_data_columns(trajectory, learner, weights)

@@ -186,6 +186,15 @@ def api_learn_data(learner: str = "slow") -> Callable[[Path], Any]:
     return call
 
 
+def api_design(path: Path) -> Any:
+    """What `sptoolbox learn chow-kokotovic --data DATA --design FILE` does."""
+    from sptoolbox.workflow import learn_from_data
+
+    rec = _recording()
+    traj = Trajectory(t=rec["t"], u=rec["u"], y=rec["y"], interval=0.01)
+    return learn_from_data(traj, load_model(path), "slow", plant=load_model("chow-kokotovic"))
+
+
 REFERENCE = ("reference", "{file}")
 LEARN = ("learn", "{file}", "--samples", "300")
 LEARN_DATA = ("learn", "chow-kokotovic", "--data", "{file}", "--interval", "0.01", "--discard", "0.2")
@@ -302,6 +311,8 @@ CASES: list[Case] = [
       names_file=False),
     M("K0-stabilizes-slow-not-full", ROUTH, r"K0 stabilizes the slow model but not the full plant at eps = 2\.5",
       AssumptionError, command=LEARN, api=api_learn, names_file=False),  # was an exit-1 ConvergenceError
+    M("design-file-is-a-network", net(), r"clustered[_ ]network", ModelError,  # was an AttributeError traceback
+      command=("learn", "chow-kokotovic", "--data", "{data}", "--design", "{file}"), api=api_design),
     # ---- data files for `learn SYSTEM --data FILE`
     D("data-missing-file", nothing("data.csv"), r"cannot read .*data\.csv: no such file"),
     D("data-unknown-extension", text("t,y1\n", "data.txt"), r"extension '\.txt'; use \.csv or \.npz"),
@@ -424,7 +435,11 @@ def test_cli_one_line_exit_2(case: Case, tmp_path: Path, capsys: pytest.CaptureF
                              monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)  # nothing the command might write lands outside tmp_path
     path = case.write(tmp_path)
-    argv = [a.replace("{file}", str(path)) for a in case.command] + ["--json"]
+    data = tmp_path / "good.npz"
+    if any("{data}" in a for a in case.command):
+        rec = _recording()
+        Trajectory(t=rec["t"], u=rec["u"], y=rec["y"], interval=0.01).save(data)
+    argv = [a.replace("{file}", str(path)).replace("{data}", str(data)) for a in case.command] + ["--json"]
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse usage errors exit through SystemExit
@@ -445,3 +460,23 @@ def test_python_api_raises_toolbox_error(case: Case, tmp_path: Path) -> None:
         case.api(path)
     assert isinstance(info.value, SptoolboxError) and isinstance(info.value, ValueError)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("learner, argv", [
+    ("slow", ["learn", "chow-kokotovic", "--design", "{file}"]),
+    ("full", ["learn", "chow-kokotovic", "--learner", "full", "--design", "{file}"]),
+    ("central", ["learn", "network25", "--design", "{file}"]),
+])
+def test_cli_design_file_must_fit_the_system(learner, argv, tmp_path, capsys):
+    # --design takes the weights of another model file: it must describe a plant of the same kind and sizes
+    # (CLI only: in Python the Design object is passed directly). These used to end in a numpy shape error.
+    path = model(NET if learner == "central" else ROUTH)(tmp_path)
+    code = main([a.replace("{file}", str(path)) for a in argv] + ["--json"])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1
+    if learner == "central":
+        assert re.search(r"--design .* is a clustered_network file .* do not fit|for a plant with 4 agents in 2 "
+                         r"clusters, state dimension 1; network25 has 25 agents in 5 clusters", err), err
+    else:
+        assert re.search(r"--design .*plant\.json is for a plant with 2 slow and 1 fast states, 1 input\(s\); "
+                         r"chow-kokotovic has 2 slow and 2 fast states, 1 input\(s\)", err), err
