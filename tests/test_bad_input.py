@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from sptoolbox.cli import main
-from sptoolbox.errors import AssumptionError, DataError, ModelError, ModelFileError, SptoolboxError
+from sptoolbox.errors import AssumptionError, DataError, DimensionError, ModelError, ModelFileError, SptoolboxError
 from sptoolbox.models import CATALOGUE, load_model
 from sptoolbox.models._files import dumps_toml
 from sptoolbox.trajectory import Trajectory
@@ -480,3 +480,61 @@ def test_cli_design_file_must_fit_the_system(learner, argv, tmp_path, capsys):
     else:
         assert re.search(r"--design .*plant\.json is for a plant with 2 slow and 1 fast states, 1 input\(s\); "
                          r"chow-kokotovic has 2 slow and 2 fast states, 1 input\(s\)", err), err
+
+
+# --------------------------------------------------------------------------- Python-only entry points
+def _short_record():
+    rec = _recording()
+    return Trajectory(t=rec["t"], u=rec["u"], y=rec["y"], interval=0.01)
+
+
+def _api_cases() -> list[tuple[str, Callable[[], Any], type[SptoolboxError], str]]:
+    from sptoolbox.certify import certify
+    from sptoolbox.learn import SlowStateADP
+    from sptoolbox.models import SingularlyPerturbedSystem
+    from sptoolbox.reference import cost_of_gain, slow_gain_cost, slow_lqr
+    from sptoolbox.sim import simulate
+
+    plant = load_model("chow-kokotovic")
+    s = plant.system
+
+    def fit(**kw: Any) -> Any:
+        return SlowStateADP(**{"Q": 10.0, "R": 1.0, "K0": [[1.0, 0.0]], "discard": 0.2, **kw}).fit(_short_record())
+
+    return [
+        ("slow_gain_cost-nan-gain", lambda: slow_gain_cost(s, [[np.nan, 1.0]], np.eye(2), 1.0), ModelError,
+         r"K has a non-finite entry"),  # was a bare LinAlgError
+        ("cost_of_gain-inf-gain", lambda: cost_of_gain(s, [[np.inf, 0, 0, 0]], np.eye(4), 1.0), ModelError,
+         r"K_full has a non-finite entry"),
+        ("slow_lqr-Q-shape", lambda: slow_lqr(s, np.eye(3), 1.0), DimensionError,
+         r"Incompatible dimensions of Q; expected \(2, 2\) but found \(3, 3\)"),
+        ("certify-gain-shape", lambda: certify(plant, [[1.0, 2.0, 3.0]]), ModelError,
+         r"Incompatible dimensions of K; expected \(1, 2\) .* or \(1, 4\) .* but found \(1, 3\)"),
+        ("certify-gain-text", lambda: certify(plant, "abc"), ModelError, r"K must be a numeric matrix"),
+        ("simulate-K0-shape", lambda: simulate(s, None, n_intervals=10, interval=0.01, K0=[[1.0, 2.0, 3.0]]),
+         ModelError, r"Incompatible dimensions of K0; expected \(1, 2\)"),
+        ("simulate-negative-noise", lambda: simulate(s, None, n_intervals=10, interval=0.01, noise_std=-1.0),
+         ModelError, r"noise_std must be non-negative and finite; got -1\.0"),
+        ("sp-eps-text", lambda: SingularlyPerturbedSystem(A11=[[0.0]], A12=[[1.0]], A21=[[0.0]], A22=[[-1.0]],
+                                                          B1=[[0.0]], B2=[[1.0]], eps="small"), ModelError,
+         r"eps must be a number > 0; found 'small'"),
+        ("load_model-eps-negative", lambda: load_model("chow-kokotovic", eps=-1.0), ModelError,
+         r"eps must be a finite number > 0; found -1\.0"),
+        ("learner-R-text", lambda: fit(R="one"), ModelError, r"R must be a number or a matrix; found 'one'"),
+        ("learner-K0-text", lambda: fit(K0=[["a", "b"]]), ModelError, r"K0 must be a number or a matrix"),
+        ("learner-interval-text", lambda: fit(interval="long"), DataError,  # these two were bare ValueErrors
+         r"interval must be a positive number of seconds; got 'long'"),
+        ("learner-discard-negative", lambda: fit(discard=-1.0), DataError,
+         r"discard must be a non-negative number of seconds; got -1\.0"),
+        ("learner-Q-shape", lambda: fit(Q=np.eye(3)), DimensionError, r"Q has shape \(3, 3\); expected \(2, 2\)"),
+    ]
+
+
+API_CASES = _api_cases()
+
+
+@pytest.mark.parametrize("call, error, match", [c[1:] for c in API_CASES], ids=[c[0] for c in API_CASES])
+def test_python_only_entry_points(call: Callable[[], Any], error: type[SptoolboxError], match: str) -> None:
+    with pytest.raises(error, match=match) as info:
+        call()
+    assert isinstance(info.value, SptoolboxError) and "\n" not in str(info.value)

@@ -413,7 +413,10 @@ def build_data_matrices(
 
     if interval is None:
         interval = h
-    interval = float(interval)
+    try:
+        interval = float(interval)
+    except (TypeError, ValueError):
+        raise DataError(f"interval must be a positive number of seconds; got {interval!r}") from None
     if not np.isfinite(interval) or interval <= 0:
         raise DataError(f"interval must be a positive number of seconds; got {interval!r}")
     ratio = interval / h
@@ -422,7 +425,10 @@ def build_data_matrices(
         raise DataError(
             f"interval {interval:g} s is not an integer multiple of the sample spacing {h:g} s (ratio {ratio:.6g})"
         )
-    discard = float(discard)
+    try:
+        discard = float(discard)
+    except (TypeError, ValueError):
+        raise DataError(f"discard must be a non-negative number of seconds; got {discard!r}") from None
     if not np.isfinite(discard) or discard < 0:
         raise DataError(f"discard must be a non-negative number of seconds; got {discard!r}")
 

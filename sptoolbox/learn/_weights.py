@@ -15,8 +15,18 @@ def _columns(n: int) -> str:
     return f"{n} column" if n == 1 else f"{n} columns"
 
 
+def _as_float(value: object, name: str) -> np.ndarray:
+    """A float copy (the caller's matrix is never modified); text and other non-numbers are a ModelError."""
+    if isinstance(value, str | bytes):
+        raise ModelError(f"{name} must be a number or a matrix; found {value!r}")
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a number or a matrix; found {value!r}") from None
+
+
 def _square(value: object, name: str, size: int, what: str) -> np.ndarray:
-    arr = np.array(value, dtype=float)  # a copy: the caller's matrix is never modified
+    arr = _as_float(value, name)
     if arr.ndim == 0:
         arr = arr * np.eye(size)
     if arr.shape != (size, size):
@@ -55,7 +65,7 @@ def validate_weights(
     if K0 is None:
         Ka = np.zeros((m, r))
     else:
-        Ka = np.array(K0, dtype=float)
+        Ka = _as_float(K0, "K0")
         if Ka.ndim < 2:
             Ka = np.atleast_2d(Ka)
         if Ka.shape != (m, r):

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import DimensionError
+from ..errors import DimensionError, ModelError
 from ..models import SingularlyPerturbedSystem
 from ..models._checks import is_hurwitz
 
@@ -22,6 +22,8 @@ def slow_to_full_gain(system: SingularlyPerturbedSystem, K: Any) -> np.ndarray:
         raise DimensionError(
             f"Incompatible dimensions of K; expected {(m, r)} (inputs by slow states) but found {K.shape}"
         )
+    if not np.all(np.isfinite(K)):
+        raise ModelError("K has a non-finite entry (NaN or inf)")
     return K @ system.T
 
 
@@ -104,6 +106,8 @@ def lti_gain_cost(A: Any, B: Any, K: Any, Q: Any, R: Any, *, x0: Any = None, S0:
     K = np.atleast_2d(np.asarray(K, dtype=float))
     if K.shape != (m, n):
         raise DimensionError(f"Incompatible dimensions of K_full; expected {(m, n)} but found {K.shape}")
+    if not np.all(np.isfinite(K)):
+        raise ModelError("K_full has a non-finite entry (NaN or inf)")
     W = _initial_weight(n, x0, S0)
     Acl = A - B @ K
     if not is_hurwitz(Acl):
