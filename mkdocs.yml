@@ -73,7 +73,7 @@ nav:
       # ----- NAV SLOTS FOR PAGES THAT ARE NOT ON MAIN YET (lead: uncomment each line when its page is merged) -----
       # - Output feedback: output.md          # issue 6 (docs/output.md)
       - Gap studies and Dask: gap.md
-      # - Reliability: reliability.md         # issue 10 (docs/reliability.md)
+      - Reliability: reliability.md
       # ----- END OF NAV SLOTS -----
       - Examples: examples.md
       - Reproducing the paper: reproduce.md

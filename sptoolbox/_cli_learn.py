@@ -133,7 +133,7 @@ _LEARNER_TEXT = {
 
 
 def _cmd_learn(args: argparse.Namespace) -> int:
-    from .errors import ModelError
+    from .errors import DataError, ModelError
     from .models import NetworkPlant, load_model
     from .workflow import learn_from_data, run_learning
 
@@ -149,20 +149,24 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
     if args.certify and is_network:
         raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
+    design_plant = _design_plant(args.design, plant) if args.design else plant
     if args.data:
         from .trajectory import Trajectory
 
         if is_network or args.learner in ("central", "decentral"):
             raise ModelError("--data is supported for the slow and full learners of SP plants")
-        design_plant = load_model(args.design) if args.design else plant
         traj = Trajectory.load(args.data)
-        run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
-                              discard=args.discard or 0.0, settings=_settings(args))
+        try:
+            run = learn_from_data(traj, design_plant, args.learner, plant=plant, interval=args.interval,
+                                  discard=args.discard or 0.0, settings=_settings(args))
+        except DataError as exc:
+            # The loader names the file in its messages; the learner, which sees arrays, cannot: add it.
+            raise type(exc)(f"{args.data}: {exc}") from None
     else:
         if args.design:
             import dataclasses
 
-            plant = dataclasses.replace(plant, design=load_model(args.design).design)
+            plant = dataclasses.replace(plant, design=design_plant.design)
         if is_network:
             from .network_workflow import run_network_learning
 
@@ -188,6 +192,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                  f"(discarded first {data['discard']:.3g} s)"),
         ("unknowns / rank", f"{data['unknowns']} / {data['rank']} (condition {data['condition']:.3g})"),
         ("iterations", f"{data['iterations']} ({'converged' if data['converged'] else 'NOT converged'})"),
+        ("regression residual", f"{_fmt(data['residual'], '.3g')} (relative, last iteration)"),
         ("learned K", fmt_matrix(data["K"])),
     ]
     if run.reference_K is not None:
@@ -206,15 +211,70 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _fmt(x: Any) -> str:
-    return x if isinstance(x, str) else f"{x:.6g}"
+def _design_plant(path: str, plant: Any) -> Any:
+    """The plant of a ``--design`` file, checked against SYSTEM: same kind of model, same sizes."""
+    from .errors import ModelError
+    from .models import NetworkPlant, load_model
+
+    source = load_model(path)
+    net = isinstance(source, NetworkPlant)
+    if plant is None:
+        if net:
+            raise ModelError(f"--design {path} is a clustered_network file; --data learns the slow or full gain of "
+                             "an SP plant, whose file has a [design] table for it")
+        return source
+    if net != isinstance(plant, NetworkPlant):
+        what = "a clustered_network file" if net else "a singularly perturbed / LTI plant file"
+        raise ModelError(f"--design {path} is {what}; its weights do not fit {plant.name} "
+                         f"({'a clustered network' if not net else 'an SP plant'})")
+
+    def sizes(p: Any) -> str:
+        if isinstance(p, NetworkPlant):
+            n = p.network
+            return f"{n.n_agents} agents in {n.n_clusters} clusters, state dimension {n.state_dim}"
+        s = p.system
+        return f"{s.n_slow} slow and {s.n_fast} fast states, {s.n_inputs} input(s)"
+
+    if sizes(source) != sizes(plant):
+        raise ModelError(f"--design {path} is for a plant with {sizes(source)}; {plant.name} has {sizes(plant)}")
+    return source
+
+
+def _fmt(x: Any, spec: str = ".6g") -> str:
+    return x if isinstance(x, str) else format(x, spec)
+
+
+def check_output(path: str, force: bool, what: str = "output file") -> None:
+    """Refuse an output that exists (without ``--force``) or whose folder is missing, before any work is done.
+
+    The writers check again when they write (atomically, never clobbering without ``force``); this only makes a
+    command fail in a second rather than after a long computation.
+
+    Raises
+    ------
+    OutputError
+    """
+    import os
+
+    from .errors import OutputError
+
+    if os.path.isdir(path):
+        raise OutputError(f"{path}: is a directory; expected the name of the {what} to write")
+    if os.path.exists(path) and not force:
+        raise OutputError(f"{path} already exists; pass --force to replace it (or choose another {what})")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise OutputError(f"cannot write {path}: folder {folder} does not exist")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .errors import ModelError
     from .models import NetworkPlant, load_model
+    from .trajectory import Trajectory
     from .workflow import simulate_experiment
 
+    Trajectory.format_of(args.out)
+    check_output(args.out, args.force, "data file")
     plant = load_model(args.system, eps=args.eps)
     if isinstance(plant, NetworkPlant):
         raise ModelError("simulate writes the experiment of the slow/full learners of SP plants; for a network use "
@@ -245,6 +305,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from .reference import slow_gain_cost
     from .workflow import LearningSettings, run_learning
 
+    if not args.no_figure:
+        check_output(args.figure, args.force, "figure")
     plant = load_model("chow-kokotovic", eps=args.eps)
     s, d = plant.system, plant.design
     slow_run = run_learning(plant, "slow", LearningSettings(seed=args.seed))

@@ -45,3 +45,13 @@ def test_example_refuses_to_overwrite_without_force(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith("error:") and len(proc.stderr.strip().splitlines()) == 1
     assert (tmp_path / "fig2_convergence.png").read_bytes() == b"keep me"
+
+
+def test_noise_study_quick_rows():
+    import runpy
+
+    ns = runpy.run_path(str(ROOT / "examples" / "noise_study.py"))
+    rows = ns["study"](levels=[0.0, 1e-3], seeds=range(1), setting="200 x 0.1 s")
+    assert [r["noise_std"] for r in rows] == [0.0, 1e-3]
+    assert rows[0]["K_rel_median"] < rows[1]["K_rel_median"] < 0.01  # long intervals: 0.1 % noise costs little
+    assert rows[0]["residual_median"] < rows[1]["residual_median"] and rows[1]["all_stable"] is True

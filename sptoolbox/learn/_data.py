@@ -169,9 +169,12 @@ def _check_time(t: np.ndarray) -> float:
     spacing = (t[-1] - t[0]) / (t.size - 1)
     spread = float(np.max(np.abs(dt - spacing)) / spacing)
     if spread > _TIME_RTOL:
+        # Name the worst step: a gap of dropped samples is then found at once in the file.
+        k = int(np.argmax(np.abs(dt - spacing)))
         raise DataError(
             f"time stamps are unevenly spaced: spacing ranges from {dt.min():.6g} to {dt.max():.6g} s "
-            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}); resample to a uniform grid"
+            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}; the worst step is {dt[k]:.6g} s from t[{k}] = "
+            f"{t[k]:.6g} to t[{k + 1}] = {t[k + 1]:.6g} s, e.g. dropped samples); resample to a uniform grid"
         )
     return float(spacing)
 
@@ -186,6 +189,26 @@ def _check_growth(t: np.ndarray, y: np.ndarray, name: str) -> None:
         raise DataError(
             f"the behaviour policy K0 does not stabilize the plant: |{name}| grew from {first:.3g} to "
             f"{last:.3g} over the record (t = {t[0]:g} .. {t[-1]:g} s)"
+        )
+
+
+def _check_magnitude(M: np.ndarray, y: np.ndarray, u: np.ndarray, name: str) -> None:
+    """The interval integrals are products of samples: refuse data whose products overflow or underflow.
+
+    The learned gain does not depend on the units of the data (Kleinman's equations are homogeneous of degree 2
+    in the signal and the input), so rescaling is always possible; beyond about 1e150 the products are inf and
+    below about 1e-150 they lose their digits in the subnormal range.
+    """
+    peak_y, peak_u = float(np.max(np.abs(y))), float(np.max(np.abs(u)))
+    if not np.all(np.isfinite(M)):
+        raise DataError(
+            f"the products of the data overflow double precision (max |{name}| = {peak_y:.3g}, max |u| = "
+            f"{peak_u:.3g}): rescale {name} and u by a common factor (the learned gain does not depend on it)"
+        )
+    if peak_y > 0 and float(np.max(np.abs(M), initial=0.0)) < 1e4 * np.finfo(float).tiny:
+        raise DataError(
+            f"the products of the data underflow double precision (max |{name}| = {peak_y:.3g}, max |u| = "
+            f"{peak_u:.3g}): rescale {name} and u by a common factor (the learned gain does not depend on it)"
         )
 
 
@@ -257,7 +280,7 @@ def _gram_condition(gram: np.ndarray) -> float | None:
     import scipy.sparse.linalg as spla
 
     d = np.sqrt(np.diag(gram))
-    if not np.all(d > 0):
+    if not (np.all(d > 0) and np.all(np.isfinite(gram))):
         return None
     Gn = gram / np.outer(d, d)
     try:
@@ -289,7 +312,7 @@ def _full_rank_by_cholesky(gram: np.ndarray) -> bool:
     import scipy.linalg.lapack
 
     d = np.sqrt(np.diag(gram))
-    if not np.all(d > 0):
+    if not (np.all(d > 0) and np.all(np.isfinite(gram))):
         return False
     Gn = gram / np.outer(d, d)
     anorm = float(np.linalg.norm(Gn, 1))
@@ -308,7 +331,11 @@ def _numerical_rank(M: np.ndarray) -> tuple[int, float]:
     threshold ``s_max * max(M.shape) * eps`` is then applied). Well-conditioned data never get here: their full
     rank is proven by :func:`_full_rank_by_cholesky` on the Gram matrix, which is much cheaper.
     """
-    norms = np.linalg.norm(M, axis=0)
+    # Scaled by the largest entry first: the column norms of data of size 1e200 would overflow (and of 1e-200
+    # underflow), and a rank decided on inf or 0 columns would be 0.
+    peak = np.max(np.abs(M), axis=0, initial=0.0)
+    peak = np.where(peak > 0, peak, 1.0)
+    norms = peak * np.linalg.norm(M / peak, axis=0)
     Mn = M / np.where(norms > 0, norms, 1.0)
     s = np.linalg.svd(Mn, compute_uv=False)
     if s.size == 0 or s[0] == 0.0:
@@ -386,7 +413,10 @@ def build_data_matrices(
 
     if interval is None:
         interval = h
-    interval = float(interval)
+    try:
+        interval = float(interval)
+    except (TypeError, ValueError):
+        raise DataError(f"interval must be a positive number of seconds; got {interval!r}") from None
     if not np.isfinite(interval) or interval <= 0:
         raise DataError(f"interval must be a positive number of seconds; got {interval!r}")
     ratio = interval / h
@@ -395,7 +425,10 @@ def build_data_matrices(
         raise DataError(
             f"interval {interval:g} s is not an integer multiple of the sample spacing {h:g} s (ratio {ratio:.6g})"
         )
-    discard = float(discard)
+    try:
+        discard = float(discard)
+    except (TypeError, ValueError):
+        raise DataError(f"discard must be a non-negative number of seconds; got {discard!r}") from None
     if not np.isfinite(discard) or discard < 0:
         raise DataError(f"discard must be a non-negative number of seconds; got {discard!r}")
 
@@ -439,6 +472,7 @@ def build_data_matrices(
     # Z = [delta_sym, I_sym, I_yu] laid out column-major once, for the rank-k update of its Gram matrix.
     Z = np.empty((n_int, 2 * n_sym + r * m), order="F")
     Z[:, :n_sym], Z[:, n_sym : 2 * n_sym], Z[:, 2 * n_sym :] = delta_sym, I_sym, I_yu
+    _check_magnitude(Z[:, n_sym:], ys, us, signal_name)
     gram = _gram(Z)
     if Z.shape[0] >= Z.shape[1] - n_sym and _full_rank_by_cholesky(gram[n_sym:, n_sym:]):
         rank, condition, well_conditioned = unknowns, None, True  # the condition number waits until asked for

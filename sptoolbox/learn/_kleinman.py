@@ -36,6 +36,9 @@ __all__ = ["IterationRecord", "KleinmanResult", "kleinman_offpolicy"]
 
 # An iterate whose P has an eigenvalue below -_PSD_RTOL * ||P|| is indefinite: its K_k was not stabilizing.
 _PSD_RTOL = 1e-8
+# A relative residual above this is reported as data far from the model the learner assumes (noise-free data of
+# the paper plant at eps = 0.01 give about 1e-3: quadrature and the O(eps) mismatch).
+_NOISY_RESIDUAL = 0.02
 # On exact data Kleinman's P_k is non-increasing; growth by this factor over P_0 can only be divergence.
 _BLOWUP = 1e8
 
@@ -243,6 +246,10 @@ def kleinman_offpolicy(
     # fixed blocks of G and the small matrices built from K_k: each iteration costs O(unknowns^3), whatever
     # the number of intervals. Ill-conditioned iterations fall back to a QR least-squares solve.
     G = data.gram
+    # Signals beyond about 1e75 have Gram entries (fourth powers) that overflow: then only the QR path can work.
+    normal_ok = bool(np.all(np.isfinite(G)))
+    if not normal_ok:
+        G = np.zeros_like(G)  # never used for a solve, only keeps the block arithmetic below free of inf
     sl_D, sl_S, sl_U = slice(0, s), slice(s, 2 * s), slice(2 * s, 2 * s + rm)
     G_DD = G[sl_D, sl_D] * np.outer(c_off, c_off)
     G_DS = G[sl_D, sl_S] * c_off[:, None]
@@ -278,9 +285,8 @@ def kleinman_offpolicy(
         N22 *= 4.0
         GSS_q = G_SS @ q
         rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], idx)[:, 0] + G_SE.T @ q)])
-        phi2 = float(q @ GSS_q)  # ||Phi_k||^2
 
-        theta = _solve_normal(N, rhs)
+        theta = _solve_normal(N, rhs) if normal_ok else None
         if theta is None:
             C_K = _coupling_adjoint(KR, np.eye(s), idx).T  # dense (s, rm), only on this slow path
             theta = _solve_qr(data, fallback, C_K, np.kron(np.eye(r), R), q, c_off, k, unknowns)
@@ -292,8 +298,10 @@ def kleinman_offpolicy(
             + data.I_sym @ (q - 2.0 * _sym_coefficients(KR @ X, iu, ju))
             - 2.0 * data.I_yu @ (R @ X).ravel(order="F")
         )
-        residual = float(np.linalg.norm(res_vec))
-        b_norm = float(np.sqrt(max(phi2, 0.0)))
+        residual = _norm(res_vec)
+        # ||Phi_k|| from the data too, not as sqrt(q' G_SS q): the Gram entries (squares of squares of the signal)
+        # underflow to 0 or overflow to inf long before the data do, and the relative residual would be NaN.
+        b_norm = _norm(data.I_sym @ q)
 
         P = np.zeros((r, r))
         P[iu, ju] = theta[:s]
@@ -322,11 +330,18 @@ def kleinman_offpolicy(
 
         if min_eig < -_PSD_RTOL * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
+            rel = history[-1].relative_residual
+            # A large residual says the regression, not the gain, is at fault; with measurement noise the endpoint
+            # increments y'Py |_t^(t+T) are what suffers, and they grow with T while the noise does not.
+            hint = (
+                f"; a residual this large says the data are far from an LTI model in this signal: if it is "
+                f"measurement noise, longer learning intervals (now {data.interval:g} s) average it down"
+                if rel > _NOISY_RESIDUAL else ""
+            )
             raise ConvergenceError(
                 f"iteration {k}: P_{k} is indefinite (smallest eigenvalue {min_eig:.3g}): either {who} does not "
                 "stabilize the plant that produced the data, or the data do not follow an LTI model in this "
-                f"signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual "
-                f"{history[-1].relative_residual:.3g})",
+                f"signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual {rel:.3g}{hint})",
                 history,
             )
         if k == 0:
@@ -365,6 +380,15 @@ def kleinman_offpolicy(
         unknowns=unknowns,
         factor_shape=G.shape,
     )
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm that neither underflows to 0 nor overflows to inf for entries far from 1 (the data's scale
+    is the user's: signals of 1e-100 have squares of 1e-200, whose sum of squares underflows)."""
+    m = float(np.max(np.abs(v), initial=0.0))
+    if not (0.0 < m < np.inf):
+        return m
+    return m * float(np.linalg.norm(v / m))
 
 
 # Reciprocal condition (LAPACK pocon, 1-norm) below which the equilibrated normal equations are not trusted:
@@ -418,7 +442,9 @@ def _solve_qr(
     R_D, R_S, R_U = R_Z[:, :s] * c_off, R_Z[:, s : 2 * s], R_Z[:, 2 * s :]
     A = np.hstack([R_D, -2.0 * (R_S @ C_K + R_U @ E)])
     b = -(R_S @ q)
-    scale = np.linalg.norm(A, axis=0)
+    peak = np.max(np.abs(A), axis=0, initial=0.0)
+    peak[peak == 0] = 1.0
+    scale = peak * np.linalg.norm(A / peak, axis=0)  # column norms that do not overflow for data of size 1e100
     scale[scale == 0] = 1.0
     theta_s, _, rank, _ = scipy.linalg.lstsq(A / scale, b, lapack_driver="gelsy", check_finite=False)
     if rank < unknowns:
