@@ -38,6 +38,12 @@ _LAZY = {
     "slow_gain_cost": "sptoolbox.reference",
     "cost_of_gain": "sptoolbox.reference",
     "reference_summary": "sptoolbox.reference",
+    # output feedback (paper Section 4, Algorithm 2)
+    "NeuroAdaptiveObserver": "sptoolbox.learn",
+    "OutputFeedbackADP": "sptoolbox.learn",
+    "kalman_observer_gain": "sptoolbox.learn",
+    "ObserverSettings": "sptoolbox.output_workflow",
+    "run_output_learning": "sptoolbox.output_workflow",
     # errors
     "SptoolboxError": "sptoolbox.errors",
     "ModelError": "sptoolbox.errors",

@@ -69,9 +69,13 @@ def register(sub: Any) -> None:
         "model-free off-policy Kleinman iteration, and compare the learned gain with the model-based reference.",
     )
     p.add_argument("system", metavar="SYSTEM", nargs="?", help=SYSTEM_HELP + " (optional with --data --design)")
-    p.add_argument("--learner", choices=("slow", "full", "central", "decentral"), default=None,
+    p.add_argument("--learner", choices=("slow", "full", "central", "decentral", "output"), default=None,
                    help="slow: the slow state only (Algorithm 1; default for SP plants); full: the full state; "
-                   "networks: central (cluster averages, default for networks) or decentral (Algorithm 3)")
+                   "networks: central (cluster averages, default for networks) or decentral (Algorithm 3); "
+                   "output: from q = C x through the neuro-adaptive observer (Algorithm 2; plants with C)")
+    p.add_argument("--prior", choices=("informed", "paper"), default="informed",
+                   help="observer prior for --learner output (docs/output.md): informed (default; B and the fast "
+                   "rows of A known) or paper (A_hat 20 %% off in every block, B unknown)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
                    help="seconds of initial data the learner drops (default: 10 slowest fast time constants "
@@ -129,6 +133,7 @@ _LEARNER_TEXT = {
     "full": "full state",
     "central": "centralized reduced design, cluster averages",
     "decentral": "cluster-wise decentralized design, Algorithm 3",
+    "output": "output feedback through the neuro-adaptive observer, Algorithm 2",
 }
 
 
@@ -147,6 +152,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         raise ModelError("a clustered network has learners full, central and decentral; 'slow' is for SP plants")
     if not is_network and args.learner in ("central", "decentral"):
         raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
+    if args.learner == "output" and (is_network or args.data):
+        raise ModelError("--learner output simulates an SP plant with an output matrix C (e.g. chow-kokotovic-output);"
+                         " networks and --data are not supported (see sptoolbox.paper.table_2 for networks)")
     if args.certify and is_network:
         raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
     if args.data:
@@ -163,7 +171,11 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             import dataclasses
 
             plant = dataclasses.replace(plant, design=load_model(args.design).design)
-        if is_network:
+        if args.learner == "output":
+            from .output_workflow import ObserverSettings, run_output_learning
+
+            run = run_output_learning(plant, _settings(args), ObserverSettings(prior=args.prior))
+        elif is_network:
             from .network_workflow import run_network_learning
 
             run = run_network_learning(plant, args.learner, _settings(args))
@@ -176,7 +188,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         from ._cli_certify import certificate_dict
 
         t0 = time.perf_counter()
-        data["certificate"] = certificate_dict(plant, run.learner.K_, gain=args.learner)
+        data["certificate"] = certificate_dict(plant, run.learner.K_, gain="slow" if args.learner == "output"
+                                               else args.learner)
         data["timings"]["certify_s"] = time.perf_counter() - t0
     if args.json:
         print_json(data)
@@ -200,8 +213,14 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         if "structured" in data["reference"] and data["reference"]["structured"]["K_rel"] is not None:
             rows.append(("gap to best block-diagonal gain", f"{data['reference']['structured']['K_rel']:.3g} "
                          "(CasADi + IPOPT, full network cost)"))
+    if "observer" in data:
+        o = data["observer"]
+        rows.append(("observer", f"slow / fast RMS error {_fmt(o['rms_error_slow'])} / {_fmt(o['rms_error_fast'])} "
+                     f"(learning window), first {o['transient_discarded_s']:.3g} s dropped, {o['hidden_units']} "
+                     f"hidden units; prior {o['prior'].split(':')[0]}"))
     t = data["timings"]
-    rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"))
+    rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"
+                 + (f" (observer {t['observe_s']:.3f} s)" if "observe_s" in t else "")))
     print_table(rows, title="sptoolbox learn")
     return EXIT_OK
 

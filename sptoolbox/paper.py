@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PAPER", "section_7_1", "table_1", "section_7_2"]
+__all__ = ["PAPER", "section_7_1", "table_1", "section_7_2", "table_2"]
 
 #: Published numbers (Section 7, Tables 1 and 2).
 PAPER: dict[str, Any] = {
@@ -22,6 +22,8 @@ PAPER: dict[str, Any] = {
     "table_1": {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 72.19, "reduced": 1.34},
                 "interval_s": 0.01},
     "7.2": {"K_alpha": [3.139, 3.195, 3.130, 3.187, 3.173], "Kbar_alpha": 3.1623, "exploration_s": 0.2},
+    "table_2": {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 298.0, "reduced": 13.82},
+                "interval_s": 0.01, "exploration_s": {"full": 20.0, "reduced": 1.0}},
 }
 
 
@@ -141,3 +143,67 @@ def section_7_2(*, seed: int = 0) -> dict[str, Any]:
         "exploration_s": run.learner.exploration_time_,
         "paper": PAPER["7.2"],
     }
+
+
+def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int | None = None,
+            observer_settings: Any = None) -> dict[str, Any]:
+    """Table 2 on ``network25``: full-dimensional vs reduced observer-based (output-feedback) designs.
+
+    Both designs use one full-order neuro-adaptive observer (:func:`sptoolbox.output_workflow.
+    run_network_output_learning`): ``A_hat`` with intra-cluster couplings 20 % and inter-cluster couplings 50 % off
+    the true ones (paper Section 7.3), ``C`` measuring two agents per cluster, the default
+    :class:`~sptoolbox.output_workflow.ObserverSettings`. The reduced design learns from the cluster averages of
+    the estimate (40 unknowns), the full one from the whole estimate (950 unknowns). "Minimum learning time" is
+    ``unknowns * T`` as in :func:`table_1`; CPU time is this toolbox's (simulate, observe, learn; one run each,
+    ``time.process_time``), not the paper's MATLAB. A design whose learning fails (the full one does: its
+    950-unknown data matrix has condition ~1e5, so an estimate 0.2 % off makes ``P_0`` indefinite) is reported
+    with ``status = "failed"``, the CPU time spent until the failure and the reason.
+
+    Parameters
+    ----------
+    seed : int
+    n_intervals : int
+        Learning intervals of the full design (and of the reduced one unless ``n_intervals_reduced``).
+    n_intervals_reduced : int, optional
+    observer_settings : ObserverSettings, optional
+
+    Returns
+    -------
+    dict
+        Per design (``full``, ``reduced``): ``status``, ``unknowns``, ``min_learning_time_s``,
+        ``exploration_time_s``, ``cpu_s``, ``observe_s``, ``learn_s``, ``K_rel_gap``, ``stable``,
+        ``rms_error_slow`` (cluster averages), ``error``; the published numbers under ``paper``.
+    """
+    from .errors import SptoolboxError
+    from .models import load_model
+    from .output_workflow import run_network_output_learning
+    from .workflow import LearningSettings
+
+    plant = load_model("network25")
+    net = plant.network
+    T = PAPER["table_2"]["interval_s"]
+    out: dict[str, Any] = {"paper": PAPER["table_2"]}
+    rs = net.n_clusters * net.state_dim
+    sizes = {"full": (net.n_states, net.n_inputs), "reduced": (rs, rs)}
+    for name, learner, n_int in (("full", "full", n_intervals),
+                                 ("reduced", "central", n_intervals_reduced or n_intervals)):
+        dim, m = sizes[name]
+        unknowns = dim * (dim + 1) // 2 + dim * m
+        row: dict[str, Any] = {"unknowns": unknowns, "min_learning_time_s": unknowns * T, "n_intervals": n_int}
+        c0 = time.process_time()
+        try:
+            run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
+                                              observer_settings)
+        except SptoolboxError as exc:
+            row.update(status="failed", cpu_s=time.process_time() - c0, error=str(exc), exploration_time_s=None,
+                       observe_s=None, learn_s=None, K_rel_gap=None, stable=None, rms_error_slow=None)
+        else:
+            obs = run.observer
+            row.update(
+                status="ok", cpu_s=time.process_time() - c0, error=None,
+                exploration_time_s=float(run.learner.exploration_time_), observe_s=run.timings["observe_s"],
+                learn_s=run.timings["learn_s"], K_rel_gap=run.K_rel_gap, stable=run.stable,
+                rms_error_slow=obs.get("rms_error_cluster_averages", obs["rms_error_slow"]),
+            )
+        out[name] = row
+    return out

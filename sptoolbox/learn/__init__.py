@@ -1,4 +1,4 @@
-"""Model-free learning: the off-policy Kleinman core and the ADP learners built on it.
+"""Model-free learning: the off-policy Kleinman core, the ADP learners built on it, the neuro-adaptive observer.
 
 This package sees trajectory data and design weights only; it never imports a model
 (``sptoolbox.models``, ``sptoolbox.reference``, ``sptoolbox.sim``, ``sptoolbox.certify``).
@@ -15,6 +15,11 @@ from ._data import build_data_matrices as build_data_matrices
 from ._kleinman import IterationRecord as IterationRecord
 from ._kleinman import KleinmanResult as KleinmanResult
 from ._kleinman import kleinman_offpolicy as kleinman_offpolicy
+from ._observer import NeuroAdaptiveObserver as NeuroAdaptiveObserver
+from ._observer import ObserverDesign as ObserverDesign
+from ._observer import kalman_observer_gain as kalman_observer_gain
+from ._observer import observability_defect as observability_defect
+from ._output import OutputFeedbackADP as OutputFeedbackADP
 
 __all__ = [
     "ClusterADP",
@@ -23,9 +28,14 @@ __all__ = [
     "FullStateADP",
     "IterationRecord",
     "KleinmanResult",
+    "NeuroAdaptiveObserver",
+    "ObserverDesign",
     "OffPolicyADP",
+    "OutputFeedbackADP",
     "SlowStateADP",
     "build_data_matrices",
     "cluster_averages",
+    "kalman_observer_gain",
     "kleinman_offpolicy",
+    "observability_defect",
 ]

@@ -1,0 +1,133 @@
+"""Figures of output-feedback runs: actual vs estimated slow and fast states (paper Figs. 9-10), P/K convergence."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from typing import Any
+
+import numpy as np
+
+from ._figures import _pyplot, plot_convergence
+
+__all__ = ["plot_state_estimates", "plot_output_feedback"]
+
+
+def _save(fig: Any, path: str | os.PathLike[str], plt: Any) -> str:
+    """Write ``fig`` to ``path`` atomically (temp file in the same folder, then rename)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    suffix = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def plot_state_estimates(
+    t: Any,
+    x: Any,
+    x_hat: Any,
+    path: str | os.PathLike[str],
+    *,
+    slow_map: Any,
+    fast_map: Any = None,
+    discard: float | None = None,
+    title: str = "Neuro-adaptive observer",
+    max_lines: int = 6,
+) -> str:
+    """Actual (solid) vs estimated (dashed) slow and fast states against time, in two panels.
+
+    Parameters
+    ----------
+    t : array_like of shape (N,)
+    x, x_hat : array_like of shape (N, n)
+        True state (simulation) and the observer's estimate.
+    path : str or path
+        Output file (format from the extension); written atomically.
+    slow_map : array_like of shape (r, n)
+        ``T``: the slow coordinates drawn in the top panel (``y = T x``).
+    fast_map : array_like of shape (n - r, n), optional
+        The fast coordinates of the bottom panel (default: an orthonormal basis of ``ker T``).
+    discard : float, optional
+        Seconds of observer transient the learner dropped, shaded.
+    title : str
+    max_lines : int
+        At most this many coordinates per panel (the first ones), so network plots stay readable.
+
+    Returns
+    -------
+    str
+        The path written.
+    """
+    import scipy.linalg
+
+    plt = _pyplot()
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    x_hat = np.asarray(x_hat, dtype=float)
+    T = np.atleast_2d(np.asarray(slow_map, dtype=float))
+    F = scipy.linalg.null_space(T).T if fast_map is None else np.atleast_2d(np.asarray(fast_map, dtype=float))
+    fig, axes = plt.subplots(2 if F.shape[0] else 1, 1, figsize=(6.4, 5.6), sharex=True, constrained_layout=True,
+                             squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, M, label in zip(axes[:, 0], (T, F), ("slow", "fast"), strict=False):
+        actual, est = x @ M.T, x_hat @ M.T
+        for j in range(min(M.shape[0], max_lines)):
+            c = colors[j % len(colors)]
+            sym = "y" if label == "slow" else "z"
+            ax.plot(t, actual[:, j], color=c, lw=1.2, label=f"${sym}_{{{j + 1}}}$")
+            ax.plot(t, est[:, j], color=c, lw=1.2, ls="--", label=f"$\\hat{{{sym}}}_{{{j + 1}}}$")
+        if discard:
+            ax.axvspan(t[0], t[0] + discard, color="0.85", zorder=0, label="discarded transient")
+        ax.set_ylabel(f"{label} states (dashed: estimate)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small", ncol=3)
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel("time [s]")
+    return _save(fig, path, plt)
+
+
+def plot_output_feedback(
+    learner: Any,
+    trajectory: Any,
+    path: str | os.PathLike[str],
+    *,
+    reference_K: np.ndarray | None = None,
+    title: str = "Output-feedback ADP",
+) -> list[str]:
+    """The two figures of an output-feedback run: state estimates and the P/K convergence (paper Figs. 8-10).
+
+    Parameters
+    ----------
+    learner : OutputFeedbackADP
+        Fitted (``x_hat_``, ``history_``, ``transient_discarded_``, its ``T`` and ``fast_map``).
+    trajectory : object
+        The record it was fitted on, with the true state ``x`` (simulation).
+    path : str or path
+        File of the state figure; the convergence figure goes next to it as ``<stem>-convergence<ext>``.
+    reference_K : ndarray of shape (m, r), optional
+        Drawn dashed in the convergence figure (e.g. Kbar).
+    title : str
+
+    Returns
+    -------
+    list of str
+        ``[state figure, convergence figure]``.
+    """
+    if getattr(trajectory, "x", None) is None:
+        raise ValueError("plot_output_feedback needs the true state trajectory.x (a simulated record)")
+    path = os.fspath(path)
+    stem, ext = os.path.splitext(path)
+    states = plot_state_estimates(trajectory.t, trajectory.x, learner.x_hat_, path, slow_map=learner.T,
+                                  fast_map=learner.fast_map, discard=learner.transient_discarded_,
+                                  title=f"{title}: actual vs estimated states")
+    conv = plot_convergence(learner.history_, f"{stem}-convergence{ext or '.png'}",
+                            title=f"{title}: Kleinman iteration on y_hat", reference_K=reference_K)
+    return [states, conv]
