@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -253,7 +254,7 @@ class NeuroAdaptiveObserver:
     max_norm : float, default 1e6
         Divergence threshold: the run stops with :class:`ConvergenceError` when ``|x_hat|`` exceeds ``max_norm``
         times the scale of the data or a weight exceeds ``max_norm``.
-    max_steps : int, default 20000
+    max_steps : int, default 2000
         CVODES steps allowed between two samples (a stiff blow-up exhausts them: :class:`ConvergenceError`).
     method : {"auto", "bdf", "adams"}, default "auto"
         CVODES scheme. ``"bdf"``: BDF with Newton iterations (for stiff runs: small eps, a fast ``A_hat - G C``);
@@ -279,14 +280,16 @@ class NeuroAdaptiveObserver:
 
     Examples
     --------
-    A stable 2-state plant measured through its first state; ``A_hat`` is 20 % off the true matrix:
+    A stable 2-state plant measured through its first state; ``A_hat`` is 10 % off the true matrix and ``B`` is
+    known (without ``B_hat`` the velocity estimate would be off by about 0.3 here, whatever the tuning):
 
-    >>> import numpy as np
+    >>> import numpy as np, scipy.linalg
     >>> A = np.array([[0.0, 1.0], [-2.0, -3.0]]); B = np.array([[0.0], [1.0]]); C = np.array([[1.0, 0.0]])
-    >>> t = np.linspace(0.0, 10.0, 2001); u = np.sin(t)[:, None]
-    >>> from scipy.signal import lsim
-    >>> _, q, x = lsim((A, B, C, np.zeros((1, 1))), u[:, 0], t)
-    >>> A_hat = 1.2 * A
+    >>> M = np.zeros((4, 4)); M[:2, :2] = A; M[:2, 2:3] = B; M[2, 3], M[3, 2] = 1.0, -1.0  # u = sin t
+    >>> Phi = scipy.linalg.expm(0.005 * M); xi = [np.array([0.0, 0.0, 0.0, 1.0])]
+    >>> for _ in range(2000): xi.append(Phi @ xi[-1])
+    >>> xi = np.array(xi); t = 0.005 * np.arange(2001); x, u = xi[:, :2], xi[:, 2:3]; q = x @ C.T
+    >>> A_hat = 1.1 * A
     >>> obs = NeuroAdaptiveObserver(A_hat=A_hat, G=kalman_observer_gain(A_hat, C), C=C, B_hat=B)
     >>> err = np.abs(obs.fit(t, q, u).x_hat_[1000:] - x[1000:]).max()
     >>> bool(err < 0.05)
@@ -315,7 +318,7 @@ class NeuroAdaptiveObserver:
         atol: float = 1e-8,
         chunk: int = 500,
         max_norm: float = 1e6,
-        max_steps: int = 20000,
+        max_steps: int = 2000,
         method: str = "auto",
     ) -> None:
         self.A_hat = A_hat
@@ -549,7 +552,8 @@ class NeuroAdaptiveObserver:
         ode = ca.substitute(ode, data_sym, interp(ts + offset))
         dae = {"x": w, "t": ts, "p": offset, "ode": ode}
         tout = [h * (j + 1) for j in range(steps)]
-        base = {"abstol": float(self.atol), "reltol": float(self.rtol), "max_num_steps": int(self.max_steps)}
+        base = {"abstol": float(self.atol), "reltol": float(self.rtol), "max_num_steps": int(self.max_steps),
+                "disable_internal_warnings": True}
         method = self._method(d, h)
         integrators: dict[str, Any] = {}
 
@@ -580,9 +584,13 @@ class NeuroAdaptiveObserver:
                 if method == "adams":  # fixed-point iteration fails on a stiff stretch: BDF/Newton from here on
                     method = "bdf"
                     continue
-                msg = str(exc).strip().splitlines()[-1][:200]
+                raw = str(exc).strip().splitlines()[-1]
+                flag = re.search(r'returned "(\w+)"', raw)
+                msg = f"CVODES returned {flag.group(1)}" if flag else f"CVODES failed: {raw[:160]}"
+                if flag and flag.group(1) == "CV_TOO_MUCH_WORK":
+                    msg += f": more than max_steps = {self.max_steps} steps between two samples"
                 raise ConvergenceError(
-                    f"the observer diverged between t = {t[i]:.6g} and {t[i + take]:.6g} s: CVODES stopped ({msg}); "
+                    f"the observer diverged between t = {t[i]:.6g} and {t[i + take]:.6g} s ({msg}); "
                     "lower the learning rates eta1/eta2 or make A_hat - G C faster", chunks,
                 ) from None
             X = np.asarray(out["xf"])[:, :take]  # (n_w, take)

@@ -21,6 +21,7 @@ from sptoolbox.errors import ConvergenceError, DataError, DimensionError, ModelE
 from ._adp import OffPolicyADP
 from ._data import as_signal
 from ._observer import NeuroAdaptiveObserver
+from ._weights import validate_weights
 
 __all__ = ["OutputFeedbackADP"]
 
@@ -167,6 +168,7 @@ class OutputFeedbackADP(OffPolicyADP):
         observer = copy.deepcopy(self.observer)
         design = observer.validate(n_inputs=u.shape[1])
         T, F = self._maps(design.n_states)
+        validate_weights(self.Q, self.R, self.K0, T.shape[0], u.shape[1], "y_hat")  # before the costly part
         discard = self._discard_for(observer, u.shape[1])
         if not (np.isfinite(discard) and discard >= 0):
             raise ModelError(f"discard must be a number of seconds >= 0; got {discard!r}")
