@@ -439,23 +439,27 @@ class NeuroAdaptiveObserver:
         )  # fmt: skip
 
     # -- the ODE -----------------------------------------------------------------------------------------------
-    def _rhs(self, d: ObserverDesign, m: int) -> tuple[Any, Any, Any, Any]:
-        """CasADi symbols ``(w, t, p, ode)``: state ``[x_hat; vec W; vec V]`` (column-major), time, offset."""
+    def _rhs(self, d: ObserverDesign, m: int, data: Any) -> tuple[Any, Any, Any, Any]:
+        """CasADi MX symbols ``(w, t, t0, ode)``: state ``[x_hat; vec W; vec V]`` (column-major), time, offset.
+
+        ``data(t + t0)`` gives ``[q; u]`` at absolute time ``t + t0``. MX keeps the matrix products whole, so
+        building the integrator (and its Jacobian, for BDF) stays cheap for wide observers.
+        """
         import casadi as ca
 
         n, p_out, k = d.n_states, d.n_outputs, int(self.hidden_units)
-        w = ca.SX.sym("w", n + n * k + k * (n + m))
-        t = ca.SX.sym("t")
-        offset = ca.SX.sym("t0")
-        data = ca.SX.sym("data", p_out + m)  # replaced by the interpolant below
+        w = ca.MX.sym("w", n + n * k + k * (n + m))
+        t = ca.MX.sym("t")
+        offset = ca.MX.sym("t0")
+        qu = data(t + offset)
         xh = w[:n]
         W = ca.reshape(w[n : n + n * k], n, k)
         V = ca.reshape(w[n + n * k :], k, n + m)
-        q, u = data[:p_out], data[p_out:]
+        q, u = qu[:p_out], qu[p_out:]
         xb = ca.vertcat(xh, u)
         sig = ca.tanh(ca.mtimes(V, xb))
         qe = q - ca.mtimes(ca.DM(d.C), xh)
-        # ||q_err|| smoothed at 0 (by 1e-12) so that the Jacobian CVODES uses stays finite.
+        # ||q_err|| smoothed at 0 (by 1e-12) so that the Jacobian BDF uses stays finite.
         nq = ca.sqrt(ca.dot(qe, qe) + 1e-24)
         a = ca.mtimes(ca.DM(d.C_Ac_inv).T, qe)  # (q_err' C A_c^-1)', shape (n,)
         dxh = ca.mtimes(ca.DM(d.A_hat), xh) + ca.mtimes(W, sig) + ca.mtimes(ca.DM(d.G), qe)
@@ -465,7 +469,7 @@ class NeuroAdaptiveObserver:
         b = ca.mtimes(W.T, a) * (1 - sig**2)  # (q_err' C A_c^-1 W (I - Lambda))', shape (k,)
         dV = -float(self.eta2) * ca.mtimes(b, ca.sign(xb).T) - float(self.rho2) * nq * V
         ode = ca.vertcat(dxh, ca.reshape(dW, -1, 1), ca.reshape(dV, -1, 1))
-        return w, t, offset, (data, ode)
+        return w, t, offset, ode
 
     def fit(self, t: Any, q: Any, u: Any) -> NeuroAdaptiveObserver:
         """Run the observer over a record ``(t, q, u)``.
@@ -542,14 +546,13 @@ class NeuroAdaptiveObserver:
         n, m, k = d.n_states, u.shape[1], int(self.hidden_units)
         N = t.size
         steps = min(int(self.chunk), N - 1)
-        w, ts, offset, (data_sym, ode) = self._rhs(d, m)
         # The record, linearly interpolated in time; padded with its last sample so that every CVODES call covers
         # the same number of samples (one integrator serves all chunks: creating one is the expensive part).
         n_pad = steps + 1
         grid = np.concatenate([t, t[-1] + h * np.arange(1, n_pad + 1)])
         values = np.vstack([np.hstack([q, u]), np.repeat(np.hstack([q[-1:], u[-1:]]), n_pad, axis=0)])
         interp = ca.interpolant("record", "linear", [grid], values.ravel(order="C"))
-        ode = ca.substitute(ode, data_sym, interp(ts + offset))
+        w, ts, offset, ode = self._rhs(d, m, interp)
         dae = {"x": w, "t": ts, "p": offset, "ode": ode}
         tout = [h * (j + 1) for j in range(steps)]
         base = {"abstol": float(self.atol), "reltol": float(self.rtol), "max_num_steps": int(self.max_steps),

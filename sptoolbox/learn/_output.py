@@ -148,7 +148,9 @@ class OutputFeedbackADP(OffPolicyADP):
         DataError, DimensionError, ModelError, AssumptionError
             Bad records or observer design (see :meth:`NeuroAdaptiveObserver.validate`).
         ConvergenceError
-            The observer diverged, or the Kleinman iteration failed on the estimate.
+            The observer diverged, or the Kleinman iteration failed on the estimate (then the exception's
+            ``estimation_error`` attribute holds the errors measured after the discard window, as
+            ``estimation_error_`` would).
         """
         start = time.perf_counter()
         self._check_stopping_rule()
@@ -189,9 +191,11 @@ class OutputFeedbackADP(OffPolicyADP):
             slow = "" if err["rms_slow"] is None else (
                 f", slow-state RMS error {err['rms_slow']:.3g} ({100 * (err['rms_slow_relative'] or 0):.0f} % of "
                 "the signal)")
-            raise ConvergenceError(
+            failure = ConvergenceError(
                 f"learning from the observer's estimate failed (output RMS error {err['rms_output']:.3g}{slow}): "
-                f"{exc}", exc.history) from None
+                f"{exc}", exc.history)
+            failure.estimation_error = err  # type: ignore[attr-defined]
+            raise failure from None
 
         for name in ("K_", "P_", "history_", "n_iter_", "converged_", "n_samples_", "unknowns_", "rank_",
                      "exploration_time_", "interval_", "_data"):
