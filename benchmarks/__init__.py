@@ -10,6 +10,7 @@ from __future__ import annotations
 from . import baseline as baseline  # noqa: F401  (registers the paper-style baseline case)
 from . import chow_kokotovic as chow_kokotovic  # noqa: F401  (registers the Section 7.1 cases)
 from . import networks as networks  # noqa: F401  (registers the network cases)
+from . import output_feedback as output_feedback  # noqa: F401  (registers the Section 7.3 output-feedback case)
 from ._harness import (
     CASES,
     DEFAULT_REPEATS,

@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .errors import AssumptionError, ModelError
+from .errors import AssumptionError, ConvergenceError, ModelError
 from .learn import NeuroAdaptiveObserver, OutputFeedbackADP, kalman_observer_gain
 from .models import Plant
 from .models._checks import hurwitz_margin, is_hurwitz
@@ -226,6 +226,13 @@ def _observer_summary(est: OutputFeedbackADP, settings: ObserverSettings | None,
     }
 
 
+def _attach_prediction(exc: Exception, E: np.ndarray, T: np.ndarray, traj: Any) -> None:
+    """Add the error law's prediction to the measured errors a failed learner attached to its exception."""
+    err = getattr(exc, "estimation_error", None)
+    if isinstance(err, dict):
+        err["predicted_rms_slow"] = _predicted_rms(E, T, traj, (err["t_start"], err["t_end"]))
+
+
 def _predicted_rms(E: np.ndarray, T: np.ndarray, traj: Any, window: tuple[float, float]) -> float:
     sel = (traj.t >= window[0] - 1e-12) & (traj.t <= window[1] + 1e-12)
     pred = np.hstack([traj.x, traj.u])[sel] @ E.T @ T.T
@@ -291,13 +298,18 @@ def run_output_learning(
     traj = simulate(s, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
                     K0=K0q, x0=d.x0, measure=C, noise_std=settings.noise_std, seed=settings.seed)
     t1 = time.perf_counter()
+    E = observer_error_map(full.A, full.B, observer)
     est = OutputFeedbackADP(observer=observer, T=s.T, fast_map=s.G, Q=d.Q, R=d.R, K0=K0, tol=settings.tol,
-                            max_iter=settings.max_iter, discard=discard, interval=settings.interval).fit(traj)
+                            max_iter=settings.max_iter, discard=discard, interval=settings.interval)
+    try:
+        est.fit(traj)
+    except ConvergenceError as exc:
+        _attach_prediction(exc, E, s.T, traj)
+        raise
     t2 = time.perf_counter()
     verdict = judge(plant, "slow", est.K_)
     err = est.estimation_error_
-    predicted = _predicted_rms(observer_error_map(full.A, full.B, observer), s.T, traj,
-                               (err["t_start"], err["t_end"]))
+    predicted = _predicted_rms(E, s.T, traj, (err["t_start"], err["t_end"]))
     summary = _observer_summary(est, observer_settings, K0q, predicted, observer_settings.describe())
     timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
     return OutputLearningRun(learner=est, learner_kind="output", trajectory=traj, plant=plant, timings=timings,
@@ -420,13 +432,18 @@ def run_network_output_learning(
                     seed=settings.seed)
     t1 = time.perf_counter()
     fast_map = None if learner == "full" else net.G.toarray()
+    E = observer_error_map(A, Bin, observer)
     est = OutputFeedbackADP(observer=observer, T=T_map, fast_map=fast_map, Q=Q, R=R, K0=K0_learn, tol=settings.tol,
-                            max_iter=settings.max_iter, discard=discard, interval=settings.interval).fit(traj)
+                            max_iter=settings.max_iter, discard=discard, interval=settings.interval)
+    try:
+        est.fit(traj)
+    except ConvergenceError as exc:
+        _attach_prediction(exc, E, net.T, traj)
+        raise
     t2 = time.perf_counter()
     verdict = judge_network(plant, learner, est.K_)
     err = est.estimation_error_
-    predicted = _predicted_rms(observer_error_map(A, Bin, observer), T_map if learner == "central" else net.T,
-                               traj, (err["t_start"], err["t_end"]))
+    predicted = _predicted_rms(E, net.T, traj, (err["t_start"], err["t_end"]))
     prior = (f"{observer_settings.prior}: A_hat = -Lap_hat - {observer_settings.shift:g} I with intra-cluster "
              f"couplings x {1 + intra_error:g}, inter-cluster x {1 + inter_error:g}; "
              + ("B unknown (no B_hat)" if B_hat is None else f"B_hat = {1 + inp:g} x the true input matrix")

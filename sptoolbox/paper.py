@@ -172,7 +172,9 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     dict
         Per design (``full``, ``reduced``): ``status``, ``unknowns``, ``min_learning_time_s``,
         ``exploration_time_s``, ``cpu_s``, ``observe_s``, ``learn_s``, ``K_rel_gap``, ``stable``,
-        ``rms_error_slow`` (cluster averages), ``error``; the published numbers under ``paper``.
+        ``rms_error_slow`` (of the cluster averages), ``rms_error_signal`` and ``rms_error_signal_relative`` (of
+        the signal the design learns from: the averages, or the whole state), ``error``; the published numbers
+        under ``paper``.
     """
     from .errors import SptoolboxError
     from .models import load_model
@@ -195,8 +197,10 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
             run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
                                               observer_settings)
         except SptoolboxError as exc:
+            err = getattr(exc, "estimation_error", None) or {}
             row.update(status="failed", cpu_s=time.process_time() - c0, error=str(exc), exploration_time_s=None,
-                       observe_s=None, learn_s=None, K_rel_gap=None, stable=None, rms_error_slow=None)
+                       observe_s=None, learn_s=None, K_rel_gap=None, stable=None, rms_error_slow=None,
+                       rms_error_signal=err.get("rms_slow"), rms_error_signal_relative=err.get("rms_slow_relative"))
         else:
             obs = run.observer
             row.update(
@@ -204,6 +208,7 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
                 exploration_time_s=float(run.learner.exploration_time_), observe_s=run.timings["observe_s"],
                 learn_s=run.timings["learn_s"], K_rel_gap=run.K_rel_gap, stable=run.stable,
                 rms_error_slow=obs.get("rms_error_cluster_averages", obs["rms_error_slow"]),
+                rms_error_signal=obs["rms_error_slow"], rms_error_signal_relative=obs["rms_error_slow_relative"],
             )
         out[name] = row
     return out

@@ -235,9 +235,9 @@ class NeuroAdaptiveObserver:
         network learns only ``g - B_hat u``. Default None is the paper's observer (``B`` entirely in ``g``).
     hidden_units : int, default 10
         Width ``k`` of the tanh layer.
-    eta1, eta2 : float, default 1000.0, 10.0
+    eta1, eta2 : float, default 100.0, 1.0
         Learning rates of ``W_hat`` and ``V_hat`` (> 0). They act through ``C A_c^-1``, which is small for a fast
-        observer, so useful values are large.
+        observer, so useful values are large (docs/output.md has a study).
     rho1, rho2 : float, default 1e-3
         e-modification gains (>= 0): a leak ``-rho ||q_err|| W`` that keeps the weights bounded.
     weight_scale : float, default 0.1
@@ -307,8 +307,8 @@ class NeuroAdaptiveObserver:
         C: Any,
         B_hat: Any = None,
         hidden_units: int = 10,
-        eta1: float = 1000.0,
-        eta2: float = 10.0,
+        eta1: float = 100.0,
+        eta2: float = 1.0,
         rho1: float = 1e-3,
         rho2: float = 1e-3,
         weight_scale: float = 0.1,
