@@ -204,8 +204,7 @@ class OutputLearningRun(LearningRun):
         return out
 
 
-def _observer_summary(est: OutputFeedbackADP, settings: ObserverSettings | None, K0q: np.ndarray,
-                      predicted: float | None, prior: str) -> dict[str, Any]:
+def _observer_summary(est: OutputFeedbackADP, K0q: np.ndarray, predicted: float | None, prior: str) -> dict[str, Any]:
     err = est.estimation_error_
     d = est.observer_.design_
     obs = est.observer_
@@ -310,7 +309,7 @@ def run_output_learning(
     verdict = judge(plant, "slow", est.K_)
     err = est.estimation_error_
     predicted = _predicted_rms(E, s.T, traj, (err["t_start"], err["t_end"]))
-    summary = _observer_summary(est, observer_settings, K0q, predicted, observer_settings.describe())
+    summary = _observer_summary(est, K0q, predicted, observer_settings.describe())
     timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
     return OutputLearningRun(learner=est, learner_kind="output", trajectory=traj, plant=plant, timings=timings,
                              settings=settings, exploration=exploration, discard=discard, observer=summary,
@@ -448,7 +447,7 @@ def run_network_output_learning(
              f"couplings x {1 + intra_error:g}, inter-cluster x {1 + inter_error:g}; "
              + ("B unknown (no B_hat)" if B_hat is None else f"B_hat = {1 + inp:g} x the true input matrix")
              + f"; C measures {C.shape[0]} of {net.n_states} states")
-    summary = _observer_summary(est, observer_settings, K0q, predicted, prior)
+    summary = _observer_summary(est, K0q, predicted, prior)
     if learner == "full":
         # rms_error_slow of the full design is still reported on the cluster averages, for comparison.
         e = (traj.x - est.x_hat_)[(traj.t >= err["t_start"] - 1e-12) & (traj.t <= err["t_end"] + 1e-12)]

@@ -9,9 +9,10 @@ Hurwitz ``A_hat`` (``(C, A_hat)`` observable); the unknown ``g`` is approximated
     V_hat' = -eta2 (q_err' C A_c^-1 W_hat (I - Lambda(V_hat x_bar_hat)))' sgn(x_bar_hat)' - rho2 ||q_err|| V_hat
 
 The observer sees ``t``, ``q``, ``u`` and the design matrices only (no model: this is ``sptoolbox.learn``). The
-coupled estimate / weight ODE is nonlinear and, for a singularly perturbed ``A_hat`` with small eps, stiff; it is
-integrated by CasADi's CVODES (BDF, Newton with the exact sparse Jacobian) over the recorded samples, which are
-interpolated linearly in time.
+coupled estimate / weight ODE is nonlinear and, for a singularly perturbed ``A_hat`` with small eps or a fast
+``A_hat - G C``, stiff; it is integrated by CasADi's CVODES over the recorded samples, which are interpolated
+linearly in time: BDF with Newton iterations when the observer poles are stiff at the sampling scale, Adams with
+fixed-point iterations (no Jacobian factorizations) otherwise.
 
 What the observer can and cannot estimate (derived for this toolbox, see docs/output.md): at frequencies well
 below the poles of ``A_c``, once the network has cancelled what the output error can see, the estimation error is
@@ -277,6 +278,8 @@ class NeuroAdaptiveObserver:
         Final weights; ``W0_``, ``V0_`` the initial ones.
     fit_time_ : float
         Wall-clock seconds of :meth:`fit`.
+    chunks_ : list of dict
+        Per CVODES call: end time ``t``, ``max |x_hat|``, ``||W||``, ``||V||`` and the ``method`` used.
 
     Examples
     --------
