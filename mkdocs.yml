@@ -70,11 +70,9 @@ nav:
       - Learners and exploration design: learners.md
       - Certificates: certify.md
       - Clustered networks: networks.md
-      # ----- NAV SLOTS FOR PAGES THAT ARE NOT ON MAIN YET (lead: uncomment each line when its page is merged) -----
-      # - Output feedback: output.md          # issue 6 (docs/output.md)
+      - Output feedback: output.md
       - Gap studies and Dask: gap.md
       - Reliability: reliability.md
-      # ----- END OF NAV SLOTS -----
       - Examples: examples.md
       - Reproducing the paper: reproduce.md
       - Benchmarks: benchmarks.md

@@ -12,6 +12,7 @@ from . import chow_kokotovic as chow_kokotovic  # noqa: F401  (registers the Sec
 from . import gap as gap  # noqa: F401  (registers the issue 7 gap-study case)
 from . import large_networks as large_networks  # noqa: F401  (registers the 1,000-agent cases)
 from . import networks as networks  # noqa: F401  (registers the network cases)
+from . import output_feedback as output_feedback  # noqa: F401  (registers the Section 7.3 output-feedback case)
 from ._harness import (
     CASES,
     DEFAULT_REPEATS,

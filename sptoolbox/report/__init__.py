@@ -9,6 +9,8 @@ from ._figures import plot_convergence as plot_convergence
 from ._figures import save_figure as save_figure
 from ._gap_figures import plot_gap_study as plot_gap_study
 from ._noise_figures import plot_noise_study as plot_noise_study
+from ._observer_figures import plot_output_feedback as plot_output_feedback
+from ._observer_figures import plot_state_estimates as plot_state_estimates
 from ._paper_figures import closed_loop_response as closed_loop_response
 from ._paper_figures import figure_cluster_convergence as figure_cluster_convergence
 from ._paper_figures import figure_eps_stability as figure_eps_stability
@@ -30,6 +32,8 @@ __all__ = [
     "plot_convergence",
     "plot_gap_study",
     "plot_noise_study",
+    "plot_output_feedback",
+    "plot_state_estimates",
     "quick_mode",
     "save_figure",
     "script_arguments",
