@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from typing import Any
 
 import numpy as np
 
-from ._figures import _pyplot
+from ._figures import _pyplot, save_figure
 
 __all__ = ["plot_gap_study"]
 
@@ -115,16 +114,4 @@ def plot_gap_study(result: Any, path: str | os.PathLike[str], *, title: str | No
     conf = result.config.get("confidence", 0.95)
     fig.suptitle(title or f"O(eps) gaps on {result.system} ({len(result.seeds)} exploration seeds; "
                  f"slopes with {conf:.0%} confidence intervals)")
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return save_figure(fig, path)

@@ -3,31 +3,13 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from typing import Any
 
 import numpy as np
 
-from ._figures import _pyplot, plot_convergence
+from ._figures import _pyplot, plot_convergence, save_figure
 
 __all__ = ["plot_state_estimates", "plot_output_feedback"]
-
-
-def _save(fig: Any, path: str | os.PathLike[str], plt: Any) -> str:
-    """Write ``fig`` to ``path`` atomically (temp file in the same folder, then rename)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(prefix=".fig-", suffix=suffix, dir=folder)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
 
 
 def plot_state_estimates(
@@ -91,7 +73,7 @@ def plot_state_estimates(
         ax.legend(loc="best", fontsize="small", ncol=3)
     axes[0, 0].set_title(title)
     axes[-1, 0].set_xlabel("time [s]")
-    return _save(fig, path, plt)
+    return save_figure(fig, path)
 
 
 def plot_output_feedback(
