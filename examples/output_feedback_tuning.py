@@ -8,7 +8,7 @@ Kleinman iteration fail ("failed" below); its estimation error is still reported
 
 Usage::
 
-    python examples/output_feedback_tuning.py [FIGURE]      # default ./output_feedback.png
+    python examples/output_feedback_tuning.py [FIGURE] [--force]     # default ./output_feedback.png
 
 ``SPTOOLBOX_QUICK=1`` runs fewer settings on shorter records (what the test suite does).
 """
@@ -83,8 +83,8 @@ def print_table(results: dict[str, list[tuple[str, ObserverSettings, dict[str, A
 
 
 def plot(results: dict[str, list[tuple[str, ObserverSettings, dict[str, Any]]]], path: str) -> str:
+    from sptoolbox.report import save_figure
     from sptoolbox.report._figures import _pyplot
-    from sptoolbox.report._observer_figures import _save
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.4), constrained_layout=True)
@@ -107,11 +107,13 @@ def plot(results: dict[str, list[tuple[str, ObserverSettings, dict[str, Any]]]],
         ax.set_ylabel("slow-state RMS estimation error")
         ax.grid(True, axis="y", alpha=0.3)
     axes[0].legend(fontsize="small")
-    return _save(fig, path, plt)
+    return save_figure(fig, path)
 
 
 def main(argv: list[str]) -> None:
-    path = argv[1] if len(argv) > 1 else "output_feedback.png"
+    from sptoolbox.report import script_arguments
+
+    path = script_arguments(__doc__, "output_feedback.png", argv[1:]).out
     results = study()
     print_table(results)
     try:
