@@ -179,6 +179,7 @@ def run_network_learning(
     """
     from .models import LTISystem
     from .sim import ExcitationWarning, design_exploration, simulate
+    from .trajectory import Trajectory
 
     if learner not in NETWORK_LEARNERS:
         raise ModelError(f"learner must be one of {', '.join(NETWORK_LEARNERS)} for a network; found {learner!r}")
@@ -205,6 +206,9 @@ def run_network_learning(
     traj = simulate(system, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
                     K0=K0, x0=d.x0, measure=measure, noise_std=settings.noise_std, seed=settings.seed,
                     record_state=learner == "full")
+    if learner == "full":
+        # The simulator puts sensor noise on the measured y (= the state here); FullStateADP reads x.
+        traj = Trajectory(t=traj.t, u=traj.u, x=traj.y, interval=traj.interval)
     t1 = time.perf_counter()
     common = dict(tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval)
     clusters = [list(c) for c in net.clusters]

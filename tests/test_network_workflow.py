@@ -74,6 +74,18 @@ def test_full_design_on_network25(network25):
     assert run.K_rel_gap < 1e-3 and run.stable
 
 
+def test_full_design_learns_from_the_noisy_record():
+    # Sensor noise must reach the full-state learner (it reads x), and with the singular P of the default
+    # Q_full = T'QT a little noise must not be mistaken for a destabilizing gain (P "indefinite" at -5e-8).
+    net = ClusteredNetwork.random([3, 3], seed=1, shuffle=True)
+    plant = NetworkPlant(network=net, design=NetworkDesign.build(net, Q=10.0, R=1.0, K0=1.0), name="small")
+    clean = run_network_learning(plant, "full", LearningSettings(n_intervals=400))
+    noisy = run_network_learning(plant, "full", LearningSettings(n_intervals=400, noise_std=1e-7))
+    assert np.all(noisy.trajectory.x != clean.trajectory.x)
+    assert noisy.learner.residual_ > 100 * clean.learner.residual_
+    assert 10 * clean.K_rel_gap < noisy.K_rel_gap < 1e-3 and noisy.stable
+
+
 def test_network_without_stabilizing_k0_is_refused():
     net = ClusteredNetwork.random([3, 3], seed=1)
     plant = NetworkPlant(network=net, design=NetworkDesign.build(net, Q=1.0, R=1.0), name="no-k0")

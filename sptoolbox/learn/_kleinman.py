@@ -34,8 +34,14 @@ from ._data import DataMatrices
 
 __all__ = ["IterationRecord", "KleinmanResult", "kleinman_offpolicy"]
 
-# An iterate whose P has an eigenvalue below -_PSD_RTOL * ||P|| is indefinite: its K_k was not stabilizing.
+# An iterate whose P has an eigenvalue below -_PSD_RTOL * ||P|| is indefinite: its K_k was not stabilizing. With a
+# semidefinite Q (e.g. the full-state weight T'QT of a reduced design) P is singular, and the regression error alone
+# moves its zero eigenvalues by about the relative residual times ||P||: the bound is widened to
+# _PSD_RESIDUAL_FACTOR times that residual (at most _PSD_RTOL_MAX), far below what a destabilizing gain gives
+# (a negative eigenvalue of the order of ||P||).
 _PSD_RTOL = 1e-8
+_PSD_RESIDUAL_FACTOR = 10.0
+_PSD_RTOL_MAX = 1e-4
 # A relative residual above this is reported as data far from the model the learner assumes (noise-free data of
 # the paper plant at eps = 0.01 give about 1e-3: quadrature and the O(eps) mismatch).
 _NOISY_RESIDUAL = 0.02
@@ -328,7 +334,11 @@ def kleinman_offpolicy(
             )
         )
 
-        if min_eig < -_PSD_RTOL * P_norm:
+        rel_res = history[-1].relative_residual
+        psd_rtol = _PSD_RTOL
+        if np.isfinite(rel_res):
+            psd_rtol = min(_PSD_RTOL_MAX, max(_PSD_RTOL, _PSD_RESIDUAL_FACTOR * rel_res))
+        if min_eig < -psd_rtol * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
             rel = history[-1].relative_residual
             # A large residual says the regression, not the gain, is at fault; with measurement noise the endpoint
