@@ -35,10 +35,10 @@ from ._data import DataMatrices
 __all__ = ["IterationRecord", "KleinmanResult", "kleinman_offpolicy"]
 
 # An iterate whose P has an eigenvalue below -_PSD_RTOL * ||P|| is indefinite: its K_k was not stabilizing. With a
-# semidefinite Q (e.g. the full-state weight T'QT of a reduced design) P is singular, and the regression error alone
-# moves its zero eigenvalues by about the relative residual times ||P||: the bound is widened to
+# singular Q (e.g. the full-state weight T'QT of a reduced design) P may be singular, and the regression error alone
+# moves its zero eigenvalues by about the relative residual times ||P||: for such a Q only, the bound is widened to
 # _PSD_RESIDUAL_FACTOR times that residual (at most _PSD_RTOL_MAX), far below what a destabilizing gain gives
-# (a negative eigenvalue of the order of ||P||).
+# (a negative eigenvalue of the order of ||P||). With Q positive definite every P_k is too, and the bound stays.
 _PSD_RTOL = 1e-8
 _PSD_RESIDUAL_FACTOR = 10.0
 _PSD_RTOL_MAX = 1e-4
@@ -170,6 +170,13 @@ def _times_kron_R(X: np.ndarray, R: np.ndarray) -> np.ndarray:
     return (X.reshape(p, rm // m, m) @ R).reshape(p, rm)
 
 
+def _psd_tolerance(q_singular: bool, relative_residual: float) -> float:
+    """Relative bound below which the smallest eigenvalue of ``P_k`` counts as indefinite (see ``_PSD_RTOL``)."""
+    if not q_singular or not np.isfinite(relative_residual):
+        return _PSD_RTOL
+    return min(_PSD_RTOL_MAX, max(_PSD_RTOL, _PSD_RESIDUAL_FACTOR * relative_residual))
+
+
 def _check_weights(Q: np.ndarray, R: np.ndarray, K0: np.ndarray, r: int, m: int) -> None:
     for name, mat, shape in (("Q", Q, (r, r)), ("R", R, (m, m)), ("K0", K0, (m, r))):
         if mat.shape != shape:
@@ -246,6 +253,8 @@ def kleinman_offpolicy(
     idx = _vech_index(r)
     offdiag = iu != ju
     c_off = np.where(offdiag, 2.0, 1.0)  # vech coefficients of P in y'P y
+    q_eigs = np.linalg.eigvalsh(0.5 * (Q + Q.T))
+    q_singular = bool(q_eigs[0] <= 1e-12 * max(1.0, float(np.abs(q_eigs).max())))
 
     # The only pass over the data: the Gram matrix G = Z'Z of Z = [delta_sym, I_sym, I_yu], formed once by
     # build_data_matrices. Theta_k = Z W_k, so the normal equations W_k' G W_k theta = W_k' G w_k involve only
@@ -334,11 +343,7 @@ def kleinman_offpolicy(
             )
         )
 
-        rel_res = history[-1].relative_residual
-        psd_rtol = _PSD_RTOL
-        if np.isfinite(rel_res):
-            psd_rtol = min(_PSD_RTOL_MAX, max(_PSD_RTOL, _PSD_RESIDUAL_FACTOR * rel_res))
-        if min_eig < -psd_rtol * P_norm:
+        if min_eig < -_psd_tolerance(q_singular, history[-1].relative_residual) * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
             rel = history[-1].relative_residual
             # A large residual says the regression, not the gain, is at fault; with measurement noise the endpoint

@@ -539,8 +539,9 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
     """Refuse an output directory that would lose something: call before computing (and again when writing).
 
     A missing or empty directory is fine. An existing report (a directory holding ``report.md`` or
-    ``report.html``) is replaced only with ``force``. Anything else (a file, a directory of other files) is
-    refused even with ``force``, so ``--force`` never deletes what is not a report.
+    ``report.html``, and nothing but those and ``figures/``) is replaced only with ``force``. Anything else (a
+    file, a directory of other files, a report with other files beside it) is refused even with ``force``, so
+    ``--force`` never deletes what is not a report.
 
     Raises
     ------
@@ -554,6 +555,12 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
         if not any((path / f).exists() for f in REPORT_FILES):
             raise DataError(f"{path} is a non-empty directory without a report (report.md); refusing to replace it "
                             "even with --force: choose another --out")
+        # The whole folder is replaced, so it may hold nothing but what a report consists of.
+        others = sorted(p.name for p in path.iterdir() if p.name not in REPORT_FILES + ("figures",))
+        if others:
+            raise DataError(f"{path} holds a report and other files ({', '.join(others[:3])}"
+                            f"{', ...' if len(others) > 3 else ''}); refusing to replace it even with --force: "
+                            "move them or choose another --out")
         if not force:
             raise DataError(f"{path} already holds a report; use --force to replace it")
     if not path.resolve().parent.is_dir():
@@ -585,6 +592,9 @@ def write_report(result: Section7, out: str | os.PathLike[str], *, force: bool =
     path = check_output_dir(out, force=force)
     parent = path.resolve().parent
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}-tmp-", dir=parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it 0700; the report folder gets the usual permissions
     try:
         (tmp / "figures").mkdir()
         figures = _figures(result, tmp / "figures")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import json
 import re
 
@@ -24,6 +25,12 @@ PUBLISHED = ["[3.8, 1.38]", "7.72", "[3.1623, 1.9962]", "7.295", "[-3.14, -3.18,
              "[3.139, 3.195, 3.13, 3.187, 3.173]", "3.1623", "0.2 s", "298 s", "13.82 s"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def run(capsys, *argv):
     code = main(list(argv))
     out, err = capsys.readouterr()
@@ -36,7 +43,8 @@ def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "report"
     out.mkdir()
     (out / "report.md").write_text("an old report\n")
-    (out / "stale.txt").write_text("belongs to the old report\n")
+    (out / "figures").mkdir()
+    (out / "figures" / "stale.png").write_text("belongs to the old report\n")
     buf_out, buf_err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(buf_out), contextlib.redirect_stderr(buf_err):
         code = main(["reproduce", "--out", str(out), "--quick", "--force", "--json"])
@@ -48,7 +56,8 @@ def test_report_files(report):
     out, summary, err = report
     assert err == ""
     assert summary["out"] == str(out) and summary["quick"] is True
-    assert not (out / "stale.txt").exists()  # the old report was replaced as a whole
+    assert not (out / "figures" / "stale.png").exists()  # the old report was replaced as a whole
+    assert out.stat().st_mode & 0o777 == 0o777 & ~_umask()  # not mkdtemp's 0700
     for name in ["report.md", "report.html"] + [f"figures/{f}" for f in FIGURES]:
         assert name in summary["files"], name
         path = out / name
@@ -110,6 +119,14 @@ def test_force_never_replaces_a_directory_that_is_not_a_report(tmp_path, capsys)
     (tmp_path / "thesis.tex").write_text("precious")
     code, _, err = run(capsys, "reproduce", "--out", str(tmp_path), "--quick", "--force")
     assert code == 2 and err.startswith("error:") and len(err.strip().splitlines()) == 1
+    assert (tmp_path / "thesis.tex").read_text() == "precious"
+
+
+def test_force_never_deletes_other_files_beside_a_report(tmp_path, capsys):
+    (tmp_path / "report.md").write_text("an old report\n")
+    (tmp_path / "thesis.tex").write_text("precious")
+    code, _, err = run(capsys, "reproduce", "--out", str(tmp_path), "--quick", "--force")
+    assert code == 2 and "thesis.tex" in err and len(err.strip().splitlines()) == 1
     assert (tmp_path / "thesis.tex").read_text() == "precious"
 
 

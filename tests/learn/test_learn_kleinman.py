@@ -141,3 +141,14 @@ def test_round_off_floor_counts_as_converged(simulate):
     assert last.dP >= before.dP  # the rule that stopped it
     P_are = scipy.linalg.solve_continuous_are(A_STABLE, B_STABLE, Q2, R1)
     assert_allclose(res.P, P_are, rtol=ARE_RTOL)
+
+
+def test_indefinite_bound_widens_with_the_residual_for_a_singular_q_only():
+    # A singular Q may give a singular P whose zero eigenvalues move by the regression error; a definite Q may not.
+    from sptoolbox.learn._kleinman import _PSD_RTOL, _PSD_RTOL_MAX, _psd_tolerance
+
+    assert _psd_tolerance(False, 1e-3) == _PSD_RTOL
+    assert _psd_tolerance(True, 1e-12) == _PSD_RTOL
+    assert _psd_tolerance(True, 1e-7) == pytest.approx(1e-6)
+    assert _psd_tolerance(True, 1.0) == _PSD_RTOL_MAX
+    assert _psd_tolerance(True, float("nan")) == _PSD_RTOL
