@@ -17,7 +17,7 @@ __all__ = ["register", "load_gain", "certificate_dict"]
 
 def register(sub: Any) -> None:
     """Add the ``certify`` and ``qsize`` commands to an ``argparse`` subparsers object."""
-    from .cli import SYSTEM_HELP, _positive_float, _positive_int
+    from .cli import EPS_HELP, SYSTEM_HELP, _positive_float, _positive_int
 
     p = sub.add_parser(
         "certify",
@@ -53,7 +53,7 @@ def register(sub: Any) -> None:
         "lambda_min(Q) > lambda_max(R) ||dK||^2, the upper end from eps* of the iterates.",
     )
     q.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
-    q.add_argument("--eps", type=_positive_float, help="override the plant's eps")
+    q.add_argument("--eps", type=_positive_float, help=EPS_HELP)
     q.add_argument("--q-min", type=_positive_float, default=1e-2, help="smallest q tried (default 0.01)")
     q.add_argument("--q-max", type=_positive_float, default=1e4, help="largest q tried (default 1e4)")
     q.add_argument("--points", type=_positive_int, default=25, help="grid points, geometric (default 25)")

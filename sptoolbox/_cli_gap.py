@@ -101,31 +101,35 @@ def register(sub: Any) -> None:
 
 
 def _output_paths(out: str, force: bool) -> dict[str, Path]:
-    """The files of ``--out DIR``, checked before the sweep runs so no work is lost to a refusal."""
-    from .errors import ModelFileError
+    """The files of ``--out DIR``, checked before the sweep runs so no work is lost to a refusal.
+
+    ``DIR`` may be missing (it is created), but its parent must exist: a mistyped path is refused, not created.
+    """
+    from .errors import OutputError
 
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
-        raise ModelFileError(f"--out {folder}: exists and is not a directory")
+        raise OutputError(f"--out {folder}: exists and is not a directory")
+    if not folder.exists() and not folder.resolve().parent.is_dir():
+        raise OutputError(f"--out {folder}: its parent folder {folder.resolve().parent} does not exist")
     paths = {k: folder / name for k, name in OUTPUT_FILES.items()}
     existing = [str(p) for p in paths.values() if p.exists()]
     if existing and not force:
-        raise ModelFileError(f"{existing[0]}: exists; refusing to overwrite it (pass --force)")
+        raise OutputError(f"{existing[0]}: exists; refusing to overwrite it (pass --force)")
     return paths
 
 
 def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], force: bool) -> dict[str, Any]:
     import json
 
-    from .errors import ModelFileError
+    from .errors import OutputError
     from .models._files import atomic_write_text
 
-    paths["csv"].parent.mkdir(parents=True, exist_ok=True)
+    paths["csv"].parent.mkdir(exist_ok=True)
     result.to_csv(paths["csv"], overwrite=force)
-    atomic_write_text(paths["json"], json.dumps(data) + "\n", overwrite=force)
     written: dict[str, Any] = {"csv": str(paths["csv"]), "json": str(paths["json"])}
     if paths["figure"].exists() and not force:  # it appeared while the sweep ran
-        raise ModelFileError(f"{paths['figure']}: exists; refusing to overwrite it (pass --force)")
+        raise OutputError(f"{paths['figure']}: exists; refusing to overwrite it (pass --force)")
     try:
         from .report import plot_gap_study
 
@@ -133,6 +137,8 @@ def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], fo
     except ImportError as exc:
         written["figure"] = None
         written["figure_note"] = f"figure not written: {exc}"
+    # Last, so that gap.json is the --json object, "out" included.
+    atomic_write_text(paths["json"], json.dumps({**data, "out": written}) + "\n", overwrite=force)
     return written
 
 

@@ -10,6 +10,7 @@ import argparse
 from typing import Any
 
 from .cli import (
+    EPS_HELP,
     EXIT_OK,
     SYSTEM_HELP,
     _nonneg_int,
@@ -53,7 +54,7 @@ def _add_experiment_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--substeps", type=_positive_int, default=10, metavar="K",
                    help="samples per interval (default 10; even counts use Simpson's rule)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design (default 0)")
-    p.add_argument("--eps", type=_positive_float, help="override the plant's eps")
+    p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
     p.add_argument("--band", type=_band, metavar="LO,HI",
                    help="exploration band in rad/s (default: below the fast bandwidth for the slow learner, "
                    "up to twice the fastest mode for the full learner)")

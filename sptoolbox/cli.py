@@ -54,7 +54,10 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
-SYSTEM_HELP = "built-in example name (chow-kokotovic, chow-kokotovic-output) or a .toml/.json model file"
+SYSTEM_HELP = "built-in example name (chow-kokotovic, chow-kokotovic-output, network25) or a .toml/.json model file"
+# On an SP plant --eps changes the physics (A21, A22, B2 are divided by it); on a network it only rescales the split
+# Lap = L^I + eps L^E (the Laplacian, and so every result, stays the same).
+EPS_HELP = "override the plant's eps (SP plants: the plant changes; networks: only the L^I + eps L^E scaling)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
         "LQR optimum, the composite controller and the first-order gain perturbation.",
     )
     p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
-    p.add_argument("--eps", type=_positive_float, help="override the plant's eps")
+    p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_reference)
 

@@ -284,9 +284,12 @@ _REFERENCE_WHAT = {
 
 
 def _num(x: float | None) -> float | str | None:
+    """A JSON-ready number: ``inf`` / ``-inf`` as strings (an unstable cost is infinite), NaN (undefined) as None."""
     if x is None:
         return None
     x = float(x)
+    if np.isnan(x):
+        return None
     return x if np.isfinite(x) else str(x)
 
 

@@ -84,18 +84,22 @@ def chang_decoupling(
     lu = sla.lu_factor(A22)
     L = sla.lu_solve(lu, A21)
     it, converged = 0, False
-    while it < max_iter and not converged:
-        it += 1
-        L_new = sla.lu_solve(lu, A21 + eps * L @ (A11 - A12 @ L))
-        if not np.all(np.isfinite(L_new)):
-            break
-        converged = bool(np.linalg.norm(L_new - L) <= tol * max(1.0, np.linalg.norm(L_new)))
-        L = L_new
-    residual = A22 @ L - A21 - eps * L @ (A11 - A12 @ L)
+    # For eps beyond the fixed point's reach the iterates overflow; that is detected below and raised as one
+    # ComputationError, not printed as numpy warnings.
+    with np.errstate(over="ignore", invalid="ignore"):
+        while it < max_iter and not converged:
+            it += 1
+            L_new = sla.lu_solve(lu, A21 + eps * L @ (A11 - A12 @ L))
+            if not np.all(np.isfinite(L_new)):
+                break
+            converged = bool(np.linalg.norm(L_new - L) <= tol * max(1.0, np.linalg.norm(L_new)))
+            L = L_new
+        residual = A22 @ L - A21 - eps * L @ (A11 - A12 @ L)
+        residual_norm = np.linalg.norm(residual)
     if (
         it > max_iter
         or not np.all(np.isfinite(L))
-        or np.linalg.norm(residual) > 1e-8 * max(1.0, np.linalg.norm(A21))
+        or not residual_norm <= 1e-8 * max(1.0, np.linalg.norm(A21))
     ):
         raise ComputationError(
             f"the Chang decoupling equation for L did not converge at eps = {eps:g}: "

@@ -71,6 +71,7 @@ def test_text_output_and_out_dir_then_refusal_then_force(capsys, tmp_path: Path)
     assert code == 0, err
     d = strict_json(out)
     assert d["out"]["csv"] == str(out_dir / "gap.csv") and strict_json((out_dir / "gap.json").read_text())["rows"]
+    assert strict_json((out_dir / "gap.json").read_text())["out"] == d["out"]  # gap.json is the --json object
 
 
 @pytest.mark.parametrize("argv, match", [
@@ -96,6 +97,9 @@ def test_network_and_missing_file_are_bad_input(capsys, tmp_path: Path):
     (tmp_path / "file").write_text("x")
     code, _, err = run(capsys, "gap", "chow-kokotovic", "--seeds", "0", "--out", str(tmp_path / "file"))
     assert code == 2 and "not a directory" in err
+    # A mistyped path is refused before the sweep, not created.
+    code, _, err = run(capsys, "gap", "chow-kokotovic", "--seeds", "0", "--out", str(tmp_path / "typo" / "dir"))
+    assert code == 2 and "does not exist" in err and not (tmp_path / "typo").exists()
 
 
 def test_every_run_failing_is_exit_1_with_the_rows_kept(capsys):
