@@ -36,16 +36,6 @@ def _eps_list(text: str) -> tuple[float, ...]:
     return values
 
 
-def _nonneg_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
-
-
 def _level(text: str) -> float:
     try:
         value = float(text)
@@ -59,7 +49,7 @@ def _level(text: str) -> float:
 def register(sub: Any) -> None:
     """Add the ``gap`` command to an ``argparse`` subparsers object."""
     from ._cli_learn import _band
-    from .cli import SYSTEM_HELP, _nonneg_int, _positive_int
+    from .cli import SYSTEM_HELP, _nonneg_float, _nonneg_int, _positive_int
 
     p = sub.add_parser(
         "gap",

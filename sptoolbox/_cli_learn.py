@@ -13,6 +13,7 @@ from .cli import (
     EPS_HELP,
     EXIT_OK,
     SYSTEM_HELP,
+    _nonneg_float,
     _nonneg_int,
     _positive_float,
     _positive_int,
@@ -35,14 +36,6 @@ def _band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _nonneg_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (value >= 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
 
 
 def _add_experiment_args(p: argparse.ArgumentParser) -> None:
