@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import ComputationError, DimensionError, ModelError
-from ..models._checks import as_matrix, as_vector, weight_matrix
+from ..models._checks import HURWITZ_RTOL, as_matrix, as_vector, weight_matrix
 from ..models._network import DENSE_LIMIT, ClusteredNetwork, _is_scalar
 from ._lqr import LQRSolution, lqr
 
@@ -445,6 +445,12 @@ _EIG_GRAMIAN_MIN_STATES = 256
 _EIG_COND_MAX = 1e3
 
 
+def _hurwitz_poles(lam: np.ndarray) -> bool:
+    """The stability test of the network workflow's verdict (a numerically zero pole is not stable), so that a cost
+    is finite exactly when the closed loop is reported stable."""
+    return bool(np.max(lam.real) < -HURWITZ_RTOL * max(1.0, float(np.max(np.abs(lam)))))
+
+
 def _slow_gramian_by_eig(T: Any, Acl: np.ndarray, S0: np.ndarray) -> tuple[np.ndarray | None, np.ndarray] | None:
     """:func:`_slow_gramian` through ``Acl = V diag(lam) V^-1``; ``None`` when ``V`` is ill-conditioned.
 
@@ -456,7 +462,7 @@ def _slow_gramian_by_eig(T: Any, Acl: np.ndarray, S0: np.ndarray) -> tuple[np.nd
     rcond, info = gecon(lu, float(np.abs(V).sum(axis=0).max()), norm="1")
     if info != 0 or not rcond * _EIG_COND_MAX >= 1.0:
         return None
-    if lam.real.max() >= 0:
+    if not _hurwitz_poles(lam):
         return None, lam
     C1 = sla.lu_solve((lu, piv), S0.astype(complex), check_finite=False)  # V^-1 S0
     C = sla.lu_solve((lu, piv), C1.conj().T, check_finite=False)  # V^-1 S0 V^-H (S0 symmetric)
@@ -476,7 +482,7 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
     if np.abs(Acl - Acl.T).max() <= 1e-12 * scale:
         # Symmetric closed loop (e.g. F = 0, B = I, equal cluster sizes, symmetric K): eigh is several times faster.
         lam, V = np.linalg.eigh(0.5 * (Acl + Acl.T))
-        if lam.max() >= 0:
+        if not _hurwitz_poles(lam):
             return None, lam.astype(complex)
         TV = T @ V
         C = (V.T @ S0 @ V) / -(lam[:, None] + lam[None, :])
@@ -487,7 +493,7 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
             return by_eig
     S, Z = sla.schur(Acl, output="real")
     lam = _quasi_triangular_eigenvalues(S)
-    if lam.real.max() >= 0:
+    if not _hurwitz_poles(lam):
         return None, lam
     C = Z.T @ S0 @ Z
     (trsyl,) = sla.get_lapack_funcs(("trsyl",), (S, C))
