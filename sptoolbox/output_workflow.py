@@ -225,6 +225,20 @@ def _observer_summary(est: OutputFeedbackADP, K0q: np.ndarray, predicted: float 
     }
 
 
+def _fit_with_prediction(est: OutputFeedbackADP, traj: Any, E: Any, T: Any) -> float | None:
+    """Fit ``est`` on ``traj``; return the error law's predicted slow RMS over the learning window.
+
+    A failed fit raises its ConvergenceError with the prediction attached (:func:`_attach_prediction`).
+    """
+    try:
+        est.fit(traj)
+    except ConvergenceError as exc:
+        _attach_prediction(exc, E, T, traj)
+        raise
+    err = est.estimation_error_
+    return _predicted_rms(E, T, traj, (err["t_start"], err["t_end"]))
+
+
 def _attach_prediction(exc: Exception, E: np.ndarray, T: np.ndarray, traj: Any) -> None:
     """Add the error law's prediction to the measured errors a failed learner attached to its exception."""
     err = getattr(exc, "estimation_error", None)
@@ -300,15 +314,9 @@ def run_output_learning(
     E = observer_error_map(full.A, full.B, observer)
     est = OutputFeedbackADP(observer=observer, T=s.T, fast_map=s.G, Q=d.Q, R=d.R, K0=K0, tol=settings.tol,
                             max_iter=settings.max_iter, discard=discard, interval=settings.interval)
-    try:
-        est.fit(traj)
-    except ConvergenceError as exc:
-        _attach_prediction(exc, E, s.T, traj)
-        raise
+    predicted = _fit_with_prediction(est, traj, E, s.T)
     t2 = time.perf_counter()
     verdict = judge(plant, "slow", est.K_)
-    err = est.estimation_error_
-    predicted = _predicted_rms(E, s.T, traj, (err["t_start"], err["t_end"]))
     summary = _observer_summary(est, K0q, predicted, observer_settings.describe())
     timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
     return OutputLearningRun(learner=est, learner_kind="output", trajectory=traj, plant=plant, timings=timings,
@@ -434,15 +442,9 @@ def run_network_output_learning(
     E = observer_error_map(A, Bin, observer)
     est = OutputFeedbackADP(observer=observer, T=T_map, fast_map=fast_map, Q=Q, R=R, K0=K0_learn, tol=settings.tol,
                             max_iter=settings.max_iter, discard=discard, interval=settings.interval)
-    try:
-        est.fit(traj)
-    except ConvergenceError as exc:
-        _attach_prediction(exc, E, net.T, traj)
-        raise
+    predicted = _fit_with_prediction(est, traj, E, net.T)
     t2 = time.perf_counter()
     verdict = judge_network(plant, learner, est.K_)
-    err = est.estimation_error_
-    predicted = _predicted_rms(E, net.T, traj, (err["t_start"], err["t_end"]))
     prior = (f"{observer_settings.prior}: A_hat = -Lap_hat - {observer_settings.shift:g} I with intra-cluster "
              f"couplings x {1 + intra_error:g}, inter-cluster x {1 + inter_error:g}; "
              + ("B unknown (no B_hat)" if B_hat is None else f"B_hat = {1 + inp:g} x the true input matrix")
@@ -450,6 +452,7 @@ def run_network_output_learning(
     summary = _observer_summary(est, K0q, predicted, prior)
     if learner == "full":
         # rms_error_slow of the full design is still reported on the cluster averages, for comparison.
+        err = est.estimation_error_
         e = (traj.x - est.x_hat_)[(traj.t >= err["t_start"] - 1e-12) & (traj.t <= err["t_end"] + 1e-12)]
         summary["rms_error_cluster_averages"] = float(np.sqrt(np.mean(np.sum((e @ net.T.T) ** 2, axis=1))))
     timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
