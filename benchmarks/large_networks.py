@@ -26,32 +26,50 @@ N_INTERVALS = 3000  # 30 s of 0.01 s intervals: the 610 unknowns need hi * durat
 Q_WEIGHT, R_WEIGHT, BEHAVIOUR_GAIN = 10.0, 1.0, 0.5
 
 
-def network1000_plant() -> Any:
-    """The 1,000-agent benchmark network with its design (Q = 10 I, R = I, K0 = 0.5 I on the 20 averages)."""
+def network_plant(sizes: list[int] | None = None, *, seed: int = SEED, name: str | None = None) -> Any:
+    """A benchmark network of the 1,000-agent family with its design (Q = 10 I, R = I, K0 = 0.5 I on the averages).
+
+    Parameters
+    ----------
+    sizes : list of int, optional
+        Agents per cluster; default :data:`SIZES` (20 clusters of 50).
+    seed : int
+        Seed of the network and (``seed + 1``) of ``x0``.
+    name : str, optional
+        Plant name; default ``network<n_agents>``.
+    """
     from sptoolbox.models import ClusteredNetwork, NetworkPlant
     from sptoolbox.models._network import NetworkDesign
 
-    net = ClusteredNetwork.random(SIZES, internal=INTERNAL, external=EXTERNAL, p_internal=P_INTERNAL, seed=SEED)
+    sizes = list(SIZES if sizes is None else sizes)
+    net = ClusteredNetwork.random(sizes, internal=INTERNAL, external=EXTERNAL, p_internal=P_INTERNAL, seed=seed)
     r = net.n_clusters
     design = NetworkDesign.build(net, Q=Q_WEIGHT * np.eye(r), R=R_WEIGHT * np.eye(r), K0=BEHAVIOUR_GAIN * np.eye(r),
-                                 x0=np.random.default_rng(SEED + 1).standard_normal(net.n_states))
-    return NetworkPlant(network=net, design=design, name="network1000")
+                                 x0=np.random.default_rng(seed + 1).standard_normal(net.n_states))
+    return NetworkPlant(network=net, design=design, name=name or f"network{net.n_agents}")
 
 
-def _problem(learner: str) -> Problem:
+def network1000_plant() -> Any:
+    """The 1,000-agent benchmark network with its design (Q = 10 I, R = I, K0 = 0.5 I on the 20 averages)."""
+    return network_plant(SIZES, name="network1000")
+
+
+def _problem(learner: str, plant: Any = None, n_intervals: int = N_INTERVALS) -> Problem:
+    """The simulate / learn / certify phases of a reduced design (``"central"`` or ``"decentral"``) on ``plant``
+    (default :func:`network1000_plant`) with ``n_intervals`` learning intervals of 0.01 s."""
     from sptoolbox.learn import ClusterADP, DecentralizedClusterADP
     from sptoolbox.models import LTISystem
     from sptoolbox.network_workflow import _initial_gains, _learner_dims, network_band
     from sptoolbox.reference import central_reference, decentral_gain_cost, decentral_reference, reduced_gain_cost
     from sptoolbox.sim import ExcitationWarning, design_exploration, simulate
 
-    plant = network1000_plant()
+    plant = plant if plant is not None else network1000_plant()
     net, d = plant.network, plant.design
     _, _, unknowns = _learner_dims(plant, learner)
     interval = 0.01
-    duration = N_INTERVALS * interval
+    duration = n_intervals * interval
     discard = 10.0 / net.fast_bandwidth
-    n_record = N_INTERVALS + int(np.ceil(discard / interval - 1e-9))
+    n_record = n_intervals + int(np.ceil(discard / interval - 1e-9))
     clusters = [list(c) for c in net.clusters]
     full = net.full()
     system = LTISystem(full.A, full.B @ net.M)
@@ -101,7 +119,7 @@ def _problem(learner: str) -> Problem:
         certify=certify,
         reference=reference,
         notes=[f"{net.n_agents} agents / {net.n_clusters} clusters, {net.n_edges} edges, eps {net.eps:.3g}; "
-               f"{N_INTERVALS} intervals of {interval:g} s after a {discard:.3g} s discard; y = T x recorded only"],
+               f"{n_intervals} intervals of {interval:g} s after a {discard:.3g} s discard; y = T x recorded only"],
     )
 
 
