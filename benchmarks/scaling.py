@@ -109,8 +109,8 @@ def full_problem(n_agents: int, n_clusters: int) -> Problem:
     full = net.full()
     A, B = np.asarray(full.A, dtype=float), np.asarray(full.B, dtype=float)
     A = A.toarray() if hasattr(A, "toarray") else A
-    # Q = 10 I as in network25_full: the toolbox default T'QT weighs the cluster averages only, so P_0 is singular
-    # on the fast subspace and the learned P_0 comes out indefinite by round-off (measured: ConvergenceError).
+    # Q = 10 I as in network25_full (the toolbox default T'QT weighs the cluster averages only, so P_0 is singular
+    # on the fast subspace; see docs/benchmarks.md, "Scaling").
     R = plant.full_weights()[1]
     Q = large_networks.Q_WEIGHT * np.eye(net.n_states)
     n_unk = unknowns("full", net.n_states, net.n_clusters, net.n_inputs)
