@@ -27,7 +27,7 @@ from ..errors import ComputationError, DimensionError, ModelError
 from ..models import LTISystem, SingularlyPerturbedSystem, from_statespace
 from ..trajectory import Trajectory
 from ._exploration import SumOfSinusoids, _positive_int
-from ._measured import propagate_measured
+from ._measured import _rotate_pairs, propagate_measured
 
 if TYPE_CHECKING:
     import control
@@ -312,6 +312,7 @@ class _Discretizer:
         self.Acl, self.BH, self.S = Acl, BH, S
         self.Pi: np.ndarray | None = None
         n, q = Acl.shape[0], S.shape[0]
+        self.freq = S[np.arange(0, q, 2), np.arange(1, q, 2)]  # S's 2 x 2 blocks [[0, w], [-w, 0]]
         if n >= _SYLVESTER_MIN_STATES and q > 0 and np.all(np.isfinite(Acl)):
             self.Pi = _steady_state_map(Acl, BH, S)
 
@@ -319,12 +320,7 @@ class _Discretizer:
         if self.Pi is None:
             return _discretize(self.Acl, self.BH, self.S, h)
         Phi = scipy.linalg.expm(self.Acl * h)
-        freq = self.S[np.arange(0, self.S.shape[0], 2), np.arange(1, self.S.shape[0], 2)]
-        c, s = np.cos(freq * h), np.sin(freq * h)
-        a, b = self.Pi[:, 0::2], self.Pi[:, 1::2]
-        PiE = np.empty_like(self.Pi)  # Pi expm(S h): each pair rotated by its own angle
-        PiE[:, 0::2] = a * c - b * s
-        PiE[:, 1::2] = a * s + b * c
+        PiE = _rotate_pairs(self.Pi, np.cos(self.freq * h), np.sin(self.freq * h))  # Pi expm(S h)
         return Phi, PiE - Phi @ self.Pi
 
 
