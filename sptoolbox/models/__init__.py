@@ -14,6 +14,7 @@ from ._files import model_to_dict as model_to_dict
 from ._files import parse_model as parse_model
 from ._files import save_model as save_model
 from ._lti import LTISystem as LTISystem
+from ._lti import SparseLTISystem as SparseLTISystem
 from ._lti import from_statespace as from_statespace
 from ._network import DENSE_LIMIT as DENSE_LIMIT
 from ._network import ClusteredNetwork as ClusteredNetwork
@@ -38,6 +39,7 @@ __all__ = [
     "Plant",
     "SPDecomposition",
     "SingularlyPerturbedSystem",
+    "SparseLTISystem",
     "chang_decoupling",
     "decompose",
     "from_statespace",

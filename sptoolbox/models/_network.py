@@ -33,7 +33,7 @@ import scipy.sparse.linalg as spla
 from ..errors import AssumptionError, DimensionError, ModelError, ModelFileError, SptoolboxError
 from ._checks import as_matrix, as_vector, check_model_table, check_shape, check_square, first_text, weight_matrix
 from ._decompose import SPDecomposition, decompose
-from ._lti import LTISystem
+from ._lti import LTISystem, SparseLTISystem
 from ._sp import check_eps
 
 __all__ = [
@@ -624,6 +624,18 @@ class ClusteredNetwork:
         """The network as a dense :class:`LTISystem` ``(A, B)`` of n s states (refused above DENSE_LIMIT)."""
         self._require_dense("full()")
         return LTISystem(self.A.toarray(), self.B.toarray())
+
+    def sparse_system(self, *, cluster_inputs: bool = False) -> SparseLTISystem:
+        """The network as a :class:`SparseLTISystem` (any size; no dense ``n s x n s`` matrix).
+
+        Parameters
+        ----------
+        cluster_inputs : bool, default False
+            Use the input matrix ``B M`` (the reduced input ``u_tilde``, r s columns, as the reduced designs explore)
+            instead of ``B`` (n s columns).
+        """
+        B = self.B @ self.M if cluster_inputs else self.B
+        return SparseLTISystem(self.A, B.toarray() if sp.issparse(B) else np.asarray(B))
 
     def to_sp(self, *, projected: bool = False, eps: float | None = None) -> SPDecomposition:
         """SP form in the coordinates ``[y; z] = [T; G] x`` (paper Section 5.1 and Appendix C), via :func:`decompose`.

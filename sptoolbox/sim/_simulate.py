@@ -24,10 +24,11 @@ import numpy.typing as npt
 import scipy.linalg
 
 from ..errors import ComputationError, DimensionError, ModelError
-from ..models import LTISystem, SingularlyPerturbedSystem, from_statespace
+from ..models import LTISystem, SingularlyPerturbedSystem, SparseLTISystem, from_statespace
 from ..trajectory import Trajectory
 from ._exploration import SumOfSinusoids, _positive_int
 from ._measured import _rotate_pairs, propagate_measured
+from ._sparse import simulate_sparse
 
 if TYPE_CHECKING:
     import control
@@ -45,7 +46,7 @@ _MAX_RECORD_BYTES = 4e9
 
 
 def simulate(
-    system: LTISystem | SingularlyPerturbedSystem | control.StateSpace,
+    system: LTISystem | SingularlyPerturbedSystem | SparseLTISystem | control.StateSpace,
     exploration: SumOfSinusoids | None,
     *,
     n_intervals: int,
@@ -131,6 +132,16 @@ def simulate(
     """
     A, B, T = _plant_matrices(system)
     n, m = B.shape
+    sparse = isinstance(system, SparseLTISystem)
+    if sparse:
+        if record_state:
+            raise ModelError(
+                "a SparseLTISystem is simulated recording the measured signal only: pass record_state=False"
+            )
+        if isinstance(measure, str):
+            raise ModelError(
+                f"a SparseLTISystem needs measure as a (p, n) matrix with p << n; got {measure!r}"
+            )
     n_intervals = _positive_int("n_intervals", n_intervals)
     substeps = _positive_int("substeps", substeps)
     interval = _nonnegative("interval", interval, strict=True)
@@ -140,7 +151,7 @@ def simulate(
     p = Cm.shape[0]
 
     if K0 is None:
-        Acl = A
+        Acl = None if sparse else A
         K = None
     else:
         K = np.array(K0, dtype=float)
@@ -153,7 +164,7 @@ def simulate(
             )
         if not np.all(np.isfinite(K)):
             raise ModelError("K0 has a non-finite entry")
-        Acl = A - B @ K @ Cm
+        Acl = None if sparse else A - B @ K @ Cm
 
     if x0 is None:
         x_start = np.zeros(n)
@@ -186,10 +197,11 @@ def simulate(
         amp = float(np.max(np.sum(np.abs(exploration.amplitudes), axis=1)))
     # The size of the initial state and of the drive: a state _BLOWUP times larger is a blow-up.
     scale = max(1.0, float(np.max(np.abs(x_start))), amp)
-    BH = B @ H
 
-    def blew_up(when: str) -> ComputationError:
-        spectral = float(np.max(np.linalg.eigvals(Acl).real))
+    def blew_up(when: str, spectral: float | None = None) -> ComputationError:
+        # The sparse path passes the rightmost Ritz value of its Krylov space (no dense eigenvalues there).
+        if spectral is None:
+            spectral = float(np.max(np.linalg.eigvals(Acl).real))
         if spectral < 0:
             # A Hurwitz loop driven by a bounded input stays bounded: this is floating-point overflow (an
             # exploration amplitude or x0 near the limits of double precision), not an unstable behaviour policy.
@@ -218,9 +230,12 @@ def simulate(
             f"(limit {_MAX_RECORD_BYTES / 1e9:g} GB): use fewer intervals, fewer substeps or a shorter discard"
         )
     t = discard + dt * np.arange(n_samples)
+    if sparse:
+        Y, E, _ = simulate_sparse(A, B, K, Cm, H, freq, phase, x_start, t, scale=scale, blew_up=blew_up)
+        return _finish(None, Y, E, K, noise_std, seed, t, interval)
     # An unstable loop may overflow before a check sees it: inf/nan then count as a blow-up, not a warning.
     with np.errstate(over="ignore", invalid="ignore"):
-        discretize = _Discretizer(Acl, BH, S)
+        discretize = _Discretizer(Acl, B @ H, S)
         if discard > 0:
             # One exact step over the whole lead-in: the exponential is exact for any step length.
             Phi_d, Gamma_d = discretize(discard)
@@ -263,6 +278,14 @@ def simulate(
 
     if X is not None:
         Y = X @ Cm.T
+    return _finish(X, Y, E, K, noise_std, seed, t, interval)
+
+
+def _finish(
+    X: np.ndarray | None, Y: np.ndarray, E: np.ndarray, K: np.ndarray | None, noise_std: float, seed: Any,
+    t: np.ndarray, interval: float,
+) -> Trajectory:
+    """The trajectory: the input from the noise-free measured signal, then sensor noise on the recorded ``y``."""
     U = E if K is None else E - Y @ K.T
     if noise_std > 0:
         Y = Y + noise_std * np.random.default_rng(seed).standard_normal(Y.shape)
@@ -365,7 +388,7 @@ def _plant_matrices(system: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | N
     if isinstance(system, SingularlyPerturbedSystem):
         full = system.full()
         return full.A, full.B, system.T
-    if isinstance(system, LTISystem):
+    if isinstance(system, LTISystem | SparseLTISystem):
         return system.A, system.B, None
     if type(system).__module__.split(".")[0] == "control":
         # Only a python-control object gets here, so nobody else pays for importing control.

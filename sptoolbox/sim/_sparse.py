@@ -1,0 +1,397 @@
+"""Exact simulation of a sparse plant that records only ``y = C x``: no dense ``n x n`` matrix is ever formed.
+
+Under ``u = -K0 C x + H w`` the closed loop ``Acl = A - B K0 C`` is sparse (``B K0 C`` has as many nonzeros as the
+measurement couples states: one block per pair of clusters for a network's averages). With ``W = -Acl`` and the
+exosystem ``w' = S w`` of the sum of sinusoids, the state is exactly
+
+    x(t) = Pi w(t) + exp(-W t) z0,        z0 = x(0) - Pi w(0),
+
+where ``Pi`` (``Acl Pi - Pi S = -B H``) is the steady-state response to the exploration. Both terms are computed
+from one real sparse LU of ``W + sigma I`` (``sigma`` a real shift, 0 when the exploration is slow enough):
+
+- ``Pi``: for a sinusoid ``h sin(w t + phi)`` on input ``j`` its columns are ``h Re X``, ``h Im X`` with
+  ``X = (W + i w I)^-1 b_j``, summed as the Neumann series ``X = sum_k (sigma - i w)^k (W + sigma I)^-(k+1) b_j``:
+  one ``m``-right-hand-side solve per term serves every sinusoid. The shift ``sigma = w_max^2 / lambda`` (``lambda``
+  the smallest decay rate, estimated from the series itself) makes the ratio ``w / sqrt(lambda^2 + w^2) < 1`` for a
+  symmetric ``W``; a sinusoid whose series is still slow after :data:`_MAX_TERMS` terms is solved directly with a
+  complex sparse LU of ``W + i w I``. Every column is checked by its residual.
+- the transient, ``C exp(-W t) z0`` at the samples: from the shift-invert Krylov space of ``(W + sigma I)^-1`` on
+  ``z0`` (Arnoldi, ``m`` vectors), ``exp(-W t) z0 ~ |z0| V exp(-t G) e1`` with ``G = H^-1 - sigma I``. The space
+  captures the slow modes in a few dozen vectors; the fast ones (a boundary layer of a few fast time constants) it
+  resolves poorly, so a sample is taken from it only where two space sizes agree to round-off, and the samples
+  before that (the boundary layer) come from :func:`scipy.sparse.linalg.expm_multiply` on the sparse ``Acl``.
+
+Exactness is that of the dense path (round-off), established per run: residuals for ``Pi``, agreement of nested
+Krylov spaces for the transient. At 10,000 states, 100 inputs and 200 sinusoids this takes seconds and tens of MB.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import ComputationError
+from ..models import SparseLTISystem
+from ._measured import _exostate
+
+__all__ = ["simulate_sparse"]
+
+_BLOWUP = 1e12
+# Neumann terms before a sinusoid is solved directly instead (its series converges slower than 0.8 per term).
+_MAX_TERMS = 160
+# Relative size of the last Neumann term, and of a steady-state residual, accepted as round-off.
+_TERM_TOL = 1e-16
+_RESIDUAL_TOL = 1e-9  # as the dense path's Sylvester solve (relative to the input column)
+# Krylov space sizes tried for the transient, and the agreement between nested sizes accepted (relative to the
+# measured signal's size).
+_KRYLOV_STEP, _KRYLOV_MAX = 16, 192
+_KRYLOV_TOL = 1e-11
+# Samples per expm_multiply call in the boundary layer (bounds memory at this many n-vectors).
+_EXPM_CHUNK = 256
+
+
+# Condition number of W + sigma I above which the LU is treated as singular (a marginal mode at 0).
+_SINGULAR_COND = 1e12
+
+
+class _ShiftedLU:
+    """Sparse LU of ``W + sigma I`` and an estimate of its 1-norm condition number (``inf`` when singular)."""
+
+    def __init__(self, W: sp.csc_array, sigma: float) -> None:
+        self.sigma = sigma
+        n = W.shape[0]
+        Ws = sp.csc_array(W + sigma * sp.eye_array(n, format="csc"))
+        try:
+            self.lu = spla.splu(Ws)
+        except RuntimeError:  # "Factor is exactly singular"
+            self.lu, self.cond = None, float("inf")
+            return
+        inverse = spla.LinearOperator((n, n), matvec=self.lu.solve, rmatvec=lambda x: self.lu.solve(x, trans="T"),
+                                      dtype=float)
+        with np.errstate(over="ignore", invalid="ignore"):
+            est = float(spla.onenormest(inverse))
+        self.cond = _norm1(Ws) * est if np.isfinite(est) else float("inf")
+
+    @property
+    def singular(self) -> bool:
+        return not self.cond <= _SINGULAR_COND
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        return self.lu.solve(rhs)
+
+
+def _steady_state(
+    W: sp.csc_array, B: np.ndarray, freq: np.ndarray, channel: np.ndarray
+) -> tuple[np.ndarray, _ShiftedLU, dict[str, Any]]:
+    """``X[:, i] = (W + i w_i I)^-1 B[:, channel_i]`` for every sinusoid ``i`` (complex, n x n_sinusoids).
+
+    Returns ``X``, the LU of ``W + sigma I`` it used (reused for the transient) and what it did.
+    """
+    n, m = B.shape
+    w_max = float(np.max(freq, initial=0.0))
+    lu = _ShiftedLU(W, 0.0)
+    info: dict[str, Any] = {"sigma": 0.0, "terms": 0, "direct": 0, "singular": lu.singular}
+    if freq.size == 0:
+        return np.zeros((n, 0), dtype=complex), lu, info
+    if lu.singular:
+        # A mode at 0 (e.g. an uncontrolled consensus mode): no series converges; every sinusoid is solved
+        # directly, and a zero frequency, which resonates, fails the residual check.
+        X = np.full((n, freq.size), np.nan + 0j)
+        return _direct(W, B, freq, channel, X, np.arange(freq.size), info), lu, info
+    # Estimate the smallest decay rate lambda from the first powers (W^-1 b ~ b / lambda): the series in
+    # (W + sigma I)^-1 converges like w / sqrt(lambda^2 + w^2) with sigma = w^2 / lambda, against w / lambda at 0.
+    V = lu.solve(B)
+    V2 = lu.solve(V)
+    ratio = float(np.max(np.linalg.norm(V2, axis=0) / np.maximum(np.linalg.norm(V, axis=0), np.finfo(float).tiny)))
+    lam = 1.0 / ratio if ratio > 0 else np.inf
+    if w_max > 0.5 * lam:
+        sigma = w_max**2 / lam
+        lu = _ShiftedLU(W, sigma)
+        info["sigma"] = sigma
+        V = lu.solve(B)
+        V2 = None
+    step = info["sigma"] - 1j * freq
+    # X = Xr + i Xi accumulated in real arithmetic: term k of sinusoid i is coef_i V[:, channel_i].
+    Xr = np.zeros((n, freq.size))
+    Xi = np.zeros((n, freq.size))
+    tmp = np.empty((n, freq.size))
+    coef = np.ones(freq.size, dtype=complex)
+    done = np.zeros(freq.size, dtype=bool)
+    small = np.zeros(freq.size, dtype=int)  # consecutive negligible terms
+    x_size = np.zeros(freq.size)
+    for k in range(_MAX_TERMS):
+        Vc = V[:, channel]
+        # A slowly converging sinusoid's terms may overflow: it is solved directly below.
+        with np.errstate(over="ignore", invalid="ignore"):
+            np.multiply(Vc, np.where(done, 0.0, coef.real), out=tmp)
+            Xr += tmp
+            np.multiply(Vc, np.where(done, 0.0, coef.imag), out=tmp)
+            Xi += tmp
+            # The term's size |coef_i| max|V[:, channel_i]| against the sum's (refreshed while it still changes).
+            size = np.abs(coef) * np.abs(V).max(axis=0)[channel]
+        if k < 4 or k % 8 == 0:
+            x_size = np.maximum(np.abs(Xr).max(axis=0), np.abs(Xi).max(axis=0))
+        small = np.where(size <= _TERM_TOL * x_size, small + 1, 0)
+        done |= small >= 2
+        info["terms"] = k + 1
+        if done.all():
+            break
+        with np.errstate(over="ignore", invalid="ignore"):
+            coef = np.where(done, 0.0, coef * step)
+        V = V2 if (k == 0 and V2 is not None) else lu.solve(V)
+    X = Xr + 1j * Xi
+    del Xr, Xi, tmp
+    X = _direct(W, B, freq, channel, X, np.flatnonzero(~done), info)
+    return X, lu, info
+
+
+def _direct(
+    W: sp.csc_array, B: np.ndarray, freq: np.ndarray, channel: np.ndarray, X: np.ndarray, todo: np.ndarray,
+    info: dict[str, Any],
+) -> np.ndarray:
+    """Solve the sinusoids ``todo`` directly (one complex LU per distinct frequency), then check every column."""
+    n = W.shape[0]
+    for w in np.unique(freq[todo]):
+        sel = todo[freq[todo] == w]
+        try:
+            lu_w = spla.splu(sp.csc_array(W + 1j * w * sp.eye_array(n, format="csc")))
+        except RuntimeError:
+            raise ComputationError(
+                f"the closed loop resonates with the exploration frequency {w:.6g} rad/s (W + i w I is singular)"
+            ) from None
+        X[:, sel] = lu_w.solve(B[:, channel[sel]].astype(complex))
+        info["direct"] += sel.size
+    residual = (W @ X + X * (1j * freq)) - B[:, channel]
+    scale = np.maximum(np.abs(B[:, channel]).max(axis=0), np.finfo(float).tiny)
+    worst = float(np.max(np.abs(residual).max(axis=0) / scale))
+    info["residual"] = worst
+    if not worst <= _RESIDUAL_TOL:
+        raise ComputationError(
+            f"the steady-state response to the exploration is not accurate (relative residual {worst:.3g}): the "
+            "closed loop is nearly resonant with an exploration frequency"
+        )
+    return X
+
+
+def _norm1(W: sp.csc_array) -> float:
+    return float(np.abs(W).sum(axis=0).max(initial=0.0))
+
+
+class _Arnoldi:
+    """Orthonormal basis ``V`` and Hessenberg ``H`` of the Krylov space of ``lu^-1`` on ``z0``, grown on demand."""
+
+    def __init__(self, lu: _ShiftedLU, z0: np.ndarray, m_max: int) -> None:
+        self.lu = lu
+        self.m_max = min(m_max, z0.size)
+        self.V = np.zeros((z0.size, self.m_max + 1))
+        self.H = np.zeros((self.m_max + 1, self.m_max))
+        self.V[:, 0] = z0 / np.linalg.norm(z0)
+        self.m = 0  # columns of H computed
+        self.invariant = False
+
+    def extend(self, m: int) -> int:
+        """Grow the space to ``m`` vectors (fewer if it becomes invariant or reaches ``m_max``); returns the size."""
+        V, H = self.V, self.H
+        while self.m < min(m, self.m_max) and not self.invariant:
+            j = self.m
+            w = self.lu.solve(V[:, j])
+            for _ in range(2):  # classical Gram-Schmidt, twice: orthogonal to round-off
+                h = V[:, : j + 1].T @ w
+                w -= V[:, : j + 1] @ h
+                H[: j + 1, j] += h
+            H[j + 1, j] = np.linalg.norm(w)
+            self.m = j + 1
+            if H[j + 1, j] <= 1e-14 * np.linalg.norm(H[: j + 2, j]):
+                self.invariant = True  # exp(-W t) z0 lies in the space: the projection is exact
+            else:
+                V[:, j + 1] = w / H[j + 1, j]
+        return self.m
+
+
+def _krylov_samples(
+    CV: np.ndarray, H: np.ndarray, m: int, sigma: float, beta: float, t0: float, dt: float, n_samples: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C exp(-W t) z0`` at ``t = t0 + k dt`` from the first ``m`` Krylov vectors; also the Ritz values of ``Acl``."""
+    Hm = H[:m, :m]
+    G = np.linalg.solve(Hm, np.eye(m)) - sigma * np.eye(m)  # the projection of W
+    c = beta * scipy.linalg.expm(-t0 * G)[:, 0]
+    E = scipy.linalg.expm(-dt * G)
+    out = np.empty((n_samples, CV.shape[0]))
+    # Samples in blocks: c_(k+j) = E^j c_k with the powers of E formed once per block.
+    block = 64
+    powers = np.empty((block, m, m))
+    powers[0] = np.eye(m)
+    for j in range(1, block):
+        powers[j] = E @ powers[j - 1]
+    CVm = CV[:, :m]
+    for lo in range(0, n_samples, block):
+        hi = min(lo + block, n_samples)
+        cs = powers[: hi - lo] @ c  # (rows, m)
+        out[lo:hi] = cs @ CVm.T
+        c = E @ cs[-1]
+    return out, -np.linalg.eigvals(G)
+
+
+def _transient(
+    Acl: sp.csc_array, lu: _ShiftedLU, C: np.ndarray, z0: np.ndarray, t: np.ndarray, y_scale: float,
+    info: dict[str, Any],
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C exp(Acl t) z0`` at the uniform samples ``t`` (absolute times; ``z0`` is the state at ``t = 0``).
+
+    Krylov spaces of growing size ``m`` are compared with the previous size; samples from the last disagreement on
+    are taken from the larger space, the ones before from the exact sparse exponential. Growth stops when they
+    agree everywhere, when the disagreement stops shrinking, or at :data:`_KRYLOV_MAX` vectors.
+    """
+    n_samples, p = t.size, C.shape[0]
+    beta = float(np.linalg.norm(z0))
+    if beta == 0.0:
+        info["krylov_vectors"] = info["boundary_layer_samples"] = 0
+        return np.zeros((n_samples, p)), np.zeros(0, dtype=complex)
+    dt = float(t[1] - t[0]) if n_samples > 1 else 0.0
+    space = _Arnoldi(lu, z0, _KRYLOV_MAX)
+    prev: np.ndarray | None = None
+    first_good = n_samples
+    m = 0
+    while True:
+        m_new = space.extend(m + _KRYLOV_STEP)
+        grew = m_new > m
+        m = m_new
+        CV = np.asarray(C @ space.V[:, :m])
+        Y, ritz = _krylov_samples(CV, space.H, m, lu.sigma, beta, float(t[0]), dt, n_samples)
+        if space.invariant:
+            first_good = 0
+            break
+        if prev is not None:
+            tol = _KRYLOV_TOL * max(y_scale, float(np.abs(Y).max(initial=0.0)), np.finfo(float).tiny)
+            bad = np.flatnonzero(~(np.abs(Y - prev).max(axis=1) <= tol))
+            good = 0 if bad.size == 0 else int(bad[-1]) + 1
+            shrinking = good < 0.9 * first_good
+            first_good = good  # what this pair verified, for the larger space's samples
+            if first_good == 0 or not shrinking or not grew or m >= space.m_max:
+                break
+        prev = Y
+    info["krylov_vectors"] = m
+    info["boundary_layer_samples"] = first_good
+    if first_good > 0:
+        cost = _norm1(Acl) * float(t[first_good - 1])
+        if cost > 2e5:
+            raise ComputationError(
+                f"the transient needs a stiff exponential over {t[first_good - 1]:.3g} s (||Acl||_1 t = {cost:.3g}) "
+                "that the Krylov space does not resolve; simulate with a discard or fewer states"
+            )
+        Y[:first_good] = _exact_samples(Acl, C, z0, t[:first_good])
+    return Y, ritz
+
+
+def _exact_samples(Acl: sp.csc_array, C: np.ndarray, z0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``C exp(Acl t_k) z0`` by :func:`scipy.sparse.linalg.expm_multiply`, a chunk of uniform samples at a time."""
+    out = np.empty((t.size, C.shape[0]))
+    z = spla.expm_multiply(Acl, z0, start=0.0, stop=float(t[0]), num=2, endpoint=True)[-1] if t[0] > 0 else z0
+    out[0] = C @ z
+    lo = 1  # z is the state at t[lo - 1]
+    while lo < t.size:
+        hi = min(lo + _EXPM_CHUNK, t.size)
+        Z = spla.expm_multiply(Acl, z, start=0.0, stop=float(t[hi - 1] - t[lo - 1]), num=hi - lo + 1, endpoint=True)
+        out[lo:hi] = Z[1:] @ C.T
+        z = Z[-1]
+        lo = hi
+    return out
+
+
+def simulate_sparse(
+    A: sp.csr_array,
+    B: np.ndarray,
+    K: np.ndarray | None,
+    C: np.ndarray,
+    H: np.ndarray,
+    freq: np.ndarray,
+    phase: np.ndarray,
+    x0: np.ndarray,
+    t: np.ndarray,
+    *,
+    scale: float,
+    blew_up: Callable[[str, float], ComputationError],
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Measured signal and exploration at the samples ``t`` of the sparse plant under ``u = -K C x + H w``.
+
+    Parameters
+    ----------
+    A : sparse array of shape (n, n)
+    B : ndarray of shape (n, m)
+    K : ndarray of shape (m, p) or None
+    C : ndarray of shape (p, n)
+    H : ndarray of shape (m, 2 q)
+        Exploration output map ``e = H w`` (amplitudes on the sine entries).
+    freq, phase : ndarray of shape (q,)
+        Sinusoids in the exosystem's order.
+    x0 : ndarray of shape (n,)
+        State at ``t = 0`` (``t[0]`` may be later: a discarded lead-in).
+    t : ndarray of shape (n_samples,)
+        Uniform sample times.
+    scale : float
+        Size of the initial state and drive; a measured signal ``_BLOWUP`` times larger is a blow-up.
+    blew_up : callable
+        ``(when, max_real_ritz) -> ComputationError``.
+
+    Returns
+    -------
+    Y : ndarray of shape (n_samples, p)
+    E : ndarray of shape (n_samples, m)
+    info : dict
+        The shift, Neumann terms, direct solves, residual, Krylov vectors and boundary-layer samples used.
+    """
+    n, m = B.shape
+    Acl = SparseLTISystem(A, B).closed_loop(K, C)
+    W = sp.csc_array(-Acl)
+    q = freq.size
+    # The input channel and amplitude of every sinusoid, from H's sine entries.
+    sines = H[:, 0::2]  # (m, q)
+    channel = np.argmax(np.abs(sines), axis=0) if q else np.zeros(0, dtype=int)
+    amp = sines[channel, np.arange(q)] if q else np.zeros(0)
+    X, lu, info = _steady_state(W, B, freq, channel)
+    if lu.sigma != 0.0:
+        # The transient's Krylov space must resolve the slowest modes: shift-invert about 0, not about the shift
+        # that suits fast exploration.
+        lu = _ShiftedLU(W, 0.0)
+    if lu.singular:
+        # A marginal mode at 0: shift-invert about a tiny positive shift instead (the mode is still resolved first).
+        lu = _ShiftedLU(W, np.sqrt(np.finfo(float).eps) * _norm1(W))
+        if lu.singular:
+            raise ComputationError(
+                f"the closed loop A - B K0 C is singular even when shifted (condition number {lu.cond:.3g}); "
+                "pass a stabilizing K0"
+            )
+    info["nnz"] = int(Acl.nnz)
+    # Pi in the exosystem's interleaved [sin, cos] order: columns h Re X and h Im X.
+    CX = np.asarray(C @ X)  # (p, q) complex
+    CPi = np.empty((C.shape[0], 2 * q))
+    CPi[:, 0::2] = CX.real * amp
+    CPi[:, 1::2] = CX.imag * amp
+    w_start = _exostate(freq, phase, np.zeros(1))[0]
+    z0 = x0 - (X.real * amp) @ w_start[0::2] - (X.imag * amp) @ w_start[1::2]
+    del X
+    n_samples = t.size
+    Y = np.empty((n_samples, C.shape[0]))
+    E = np.empty((n_samples, m))
+    H_sin = H[:, 0::2].T
+    for lo in range(0, n_samples, 4096):
+        hi = min(lo + 4096, n_samples)
+        Wk = _exostate(freq, phase, t[lo:hi])
+        Y[lo:hi] = Wk @ CPi.T
+        E[lo:hi] = Wk[:, 0::2] @ H_sin
+    y_scale = max(float(np.abs(Y).max(initial=0.0)), float(np.abs(np.asarray(C @ z0)).max(initial=0.0)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        Ytr, ritz = _transient(Acl, lu, C, z0, t, y_scale, info)
+        Y += Ytr
+    limit = _BLOWUP * scale
+    bad = ~np.isfinite(Y).all(axis=1) | (np.abs(Y).max(axis=1) > limit * max(1.0, float(np.abs(C).sum(axis=1).max())))
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        spectral = float(np.max(ritz.real)) if ritz.size else float("nan")
+        raise blew_up(f"by t = {t[k]:.6g} s (|y| > {_BLOWUP:.0e} x initial scale {scale:.3g})", spectral)
+    return Y, E, info
