@@ -7,7 +7,8 @@
 - The cost on the full network of a reduced gain ``u = -M K T x`` (centralized or block-diagonal), and the
   closed-loop eigenvalues.
 
-Costs need a dense Lyapunov solve on n s states and are refused above :data:`COST_LIMIT` states.
+Costs are a dense Lyapunov solve on n s states up to :data:`COST_LIMIT` states and a low-rank ADI solve on the
+sparse closed loop above (:mod:`sptoolbox.reference._lowrank`).
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ __all__ = [
     "decentral_gain_cost",
 ]
 
-#: Largest number of network states n s for which costs (a dense O((n s)^3) Lyapunov solve) are computed. Measured
-#: on a shared, loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
+#: Largest number of network states n s for which costs are a dense O((n s)^3) Lyapunov solve (``method="auto"``;
+#: above, low-rank ADI). Measured on a shared, loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
 COST_LIMIT = 2000
 
 # Below this many states the aggregate model comes from decompose() (the SP form itself); above, from a sparse
@@ -186,6 +187,13 @@ def _cluster_weights(network: ClusteredNetwork, value: Any, name: str, *, defini
     return [weight_matrix(v, s, f"{name}[{a}] (cluster {a})", definite=definite) for a, v in enumerate(value)]
 
 
+def _initial_state(network: ClusteredNetwork, x0: Any) -> np.ndarray:
+    x0 = as_vector(x0, "x0")
+    if x0.shape != (network.n_states,):
+        raise DimensionError(f"Incompatible dimensions of x0; expected ({network.n_states},) but found {x0.shape}")
+    return x0
+
+
 def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarray:
     ns = network.n_states
     if x0 is not None and S0 is not None:
@@ -203,12 +211,70 @@ def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarr
     return np.eye(ns)
 
 
-def _require_cost_size(network: ClusteredNetwork, what: str) -> None:
-    if network.n_states > COST_LIMIT:
+_COST_METHODS = ("auto", "dense", "lowrank")
+
+
+def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> str:
+    """``"dense"`` or ``"lowrank"`` for a cost on ``network`` (``auto``: dense up to COST_LIMIT states)."""
+    if method not in _COST_METHODS:
+        raise ModelError(f"unknown method {method!r}; expected one of {', '.join(map(repr, _COST_METHODS))}")
+    if method == "auto":
+        method = "dense" if network.n_states <= COST_LIMIT else "lowrank"
+    if method == "dense" and network.n_states > COST_LIMIT:
         raise ModelError(
-            f"{what} needs a dense Lyapunov equation on {network.n_states} states; refused above COST_LIMIT = "
-            f"{COST_LIMIT} states (evaluate the reduced design on the aggregate model, or simulate)"
+            f"{what} with method='dense' needs a dense Lyapunov equation on {network.n_states} states; refused above "
+            f"COST_LIMIT = {COST_LIMIT} states (use method='lowrank' or 'auto')"
         )
+    if method == "lowrank" and S0 is not None:
+        raise ModelError(
+            f"{what} with method='lowrank' takes x0 or the default S0 = I, not a dense S0 ({network.n_states} x "
+            f"{network.n_states}); give x0, or use method='dense' (up to COST_LIMIT = {COST_LIMIT} states)"
+        )
+    return method
+
+
+def _psd_sqrt(W: np.ndarray) -> np.ndarray:
+    """Symmetric square root of a PSD weight (round-off negative eigenvalues clipped to 0)."""
+    lam, V = np.linalg.eigh(0.5 * (W + W.T))
+    return (V * np.sqrt(np.clip(lam, 0.0, None))) @ V.T
+
+
+def _lowrank_cost(
+    network: ClusteredNetwork, K_: np.ndarray, weights: list[tuple[slice, np.ndarray]], x0: np.ndarray | None
+) -> tuple[list[float] | None, np.ndarray]:
+    """``[trace(W_b (T P T')_bb) for each (rows b, W_b)]`` and the rightmost poles, without dense matrices.
+
+    ``P`` is the Gramian of the cost (``Acl P + P Acl' + S0 = 0``). With ``x0`` (``S0 = x0 x0'``) one low-rank ADI
+    run on ``x0`` gives ``T P T' = sum_j (T Z_j)(T Z_j)'``. With ``S0 = I`` the dual run on ``T_b' W_b^(1/2)`` (all
+    blocks side by side) gives ``trace(W_b T_b P T_b') = ||Z^(b)||_F^2``, the squared norms of its columns. The
+    costs are ``None`` when the closed loop is not Hurwitz (judged on the ``r s + 2`` rightmost poles, ARPACK).
+    """
+    from ._lowrank import lowrank_lyapunov
+
+    lam = closed_loop_eigenvalues(network, K_, k=network.n_slow + 2)
+    if not _hurwitz_poles(lam):
+        return None, lam
+    T = network.T
+    Acl = network.sparse_system(cluster_inputs=True).closed_loop(K_, T)
+    spectrum = (-float(np.max(lam.real)), float(np.abs(Acl).sum(axis=0).max()))
+    if x0 is not None:
+        Y = np.zeros((T.shape[0], T.shape[0]))
+
+        def gather(Z: np.ndarray) -> None:
+            TZ = T @ Z
+            Y[...] += TZ @ TZ.T
+
+        lowrank_lyapunov(Acl, x0[:, None], gather, spectrum=spectrum)
+        return [float(np.sum(Wb * Y[b, b])) for b, Wb in weights], lam
+    F = np.hstack([T[b].T @ _psd_sqrt(Wb) for b, Wb in weights])
+    column = np.zeros(F.shape[1])
+
+    def norms(Z: np.ndarray) -> None:
+        column[...] += np.einsum("ij,ij->j", Z, Z)
+
+    lowrank_lyapunov(Acl, F, norms, spectrum=spectrum, transpose=True)
+    edges = np.cumsum([0] + [Wb.shape[0] for _, Wb in weights])
+    return [float(column[lo:hi].sum()) for lo, hi in zip(edges[:-1], edges[1:], strict=True)], lam
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -514,6 +580,7 @@ def reduced_gain_cost(
     x0: Any = None,
     S0: Any = None,
     return_poles: bool = False,
+    method: str = "auto",
 ) -> float | tuple[float, np.ndarray]:
     """Cost on the full network of the reduced feedback ``u = -M K T x``.
 
@@ -530,18 +597,29 @@ def reduced_gain_cost(
     S0 : array_like of shape (n s, n s), optional
     return_poles : bool, default False
         Also return the closed-loop eigenvalues, which come free with the Lyapunov solve.
+    method : {"auto", "dense", "lowrank"}, default "auto"
+        ``dense``: one dense Lyapunov solve (eigendecomposition or Schur), up to ``COST_LIMIT`` states.
+        ``lowrank``: low-rank ADI on the sparse closed loop (:mod:`sptoolbox.reference._lowrank`; relative residual
+        1e-13), with ``x0`` or the default ``S0 = I`` only, and the poles the ``r s + 2`` rightmost (ARPACK); the
+        gain must keep the sparse closed loop below ``SPARSE_NNZ_LIMIT`` nonzeros. ``auto``: dense up to
+        ``COST_LIMIT`` states, low-rank above.
 
     Returns
     -------
-    float, or (float, ndarray of shape (n s,))
+    float, or (float, ndarray of shape (n s,) or (r s + 2,))
         ``J`` (``inf`` when the closed loop is not Hurwitz), and with ``return_poles`` the eigenvalues of
-        ``A - B M K T`` sorted by decreasing real part.
+        ``A - B M K T`` sorted by decreasing real part (the rightmost ``r s + 2`` with ``lowrank``).
     """
-    _require_cost_size(network, "reduced_gain_cost")
     rs = network.n_slow
+    use = _cost_method(network, method, "reduced_gain_cost", S0)
     K_ = _reduced_gain(network, K)
     Q_ = weight_matrix(Q, rs, "Q", definite=False)
     R_ = weight_matrix(R, rs, "R", definite=True)
+    if use == "lowrank":
+        x0_ = None if x0 is None else _initial_state(network, x0)
+        Jb, lam = _lowrank_cost(network, K_, [(slice(0, rs), Q_ + K_.T @ R_ @ K_)], x0_)
+        J = float("inf") if Jb is None else Jb[0]
+        return (J, lam) if return_poles else J
     W0 = _initial_covariance(network, x0, S0)
     Y, lam = _slow_gramian(network, reduced_closed_loop(network, K_), W0)
     J = float("inf") if Y is None else float(np.sum((Q_ + K_.T @ R_ @ K_) * Y))
@@ -556,6 +634,7 @@ def decentral_gain_cost(
     *,
     x0: Any = None,
     S0: Any = None,
+    method: str = "auto",
 ) -> DecentralCost:
     """Cost on the full network of the block-diagonal feedback ``u^alpha = -M^alpha K^alpha y^alpha``.
 
@@ -569,16 +648,26 @@ def decentral_gain_cost(
     Q_cluster, R_cluster : float, or list of r floats or (s, s) arrays
     x0 : array_like of shape (n s,), optional
     S0 : array_like of shape (n s, n s), optional
+    method : {"auto", "dense", "lowrank"}, default "auto"
+        As in :func:`reduced_gain_cost`; ``lowrank`` (the default above ``COST_LIMIT`` states) reports the
+        ``r s + 2`` rightmost poles.
 
     Returns
     -------
     DecentralCost
     """
-    _require_cost_size(network, "decentral_gain_cost")
     r, s = network.n_clusters, network.state_dim
+    use = _cost_method(network, method, "decentral_gain_cost", S0)
     Ks = _cluster_gains(network, K_cluster)
     Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
     Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)
+    if use == "lowrank":
+        x0_ = None if x0 is None else _initial_state(network, x0)
+        weights = [(slice(a * s, (a + 1) * s), Qc[a] + Ks[a].T @ Rc[a] @ Ks[a]) for a in range(r)]
+        Jc_low, lam = _lowrank_cost(network, block_diagonal(Ks), weights, x0_)
+        if Jc_low is None:
+            return DecentralCost(J=float("inf"), J_cluster=tuple([float("inf")] * r), stable=False, poles=lam)
+        return DecentralCost(J=float(sum(Jc_low)), J_cluster=tuple(Jc_low), stable=True, poles=lam)
     W0 = _initial_covariance(network, x0, S0)
     Y, lam = _slow_gramian(network, reduced_closed_loop(network, block_diagonal(Ks)), W0)
     lam = lam[np.argsort(-lam.real, kind="stable")]

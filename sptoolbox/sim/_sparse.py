@@ -7,19 +7,21 @@ exosystem ``w' = S w`` of the sum of sinusoids, the state is exactly
     x(t) = Pi w(t) + exp(-W t) z0,        z0 = x(0) - Pi w(0),
 
 where ``Pi`` (``Acl Pi - Pi S = -B H``) is the steady-state response to the exploration. Both terms are computed
-from one real sparse LU of ``W + sigma I`` (``sigma`` a real shift, 0 when the exploration is slow enough):
+from one real sparse LU of ``W``:
 
 - ``Pi``: for a sinusoid ``h sin(w t + phi)`` on input ``j`` its columns are ``h Re X``, ``h Im X`` with
-  ``X = (W + i w I)^-1 b_j``, summed as the Neumann series ``X = sum_k (sigma - i w)^k (W + sigma I)^-(k+1) b_j``:
-  one ``m``-right-hand-side solve per term serves every sinusoid. The shift ``sigma = w_max^2 / lambda`` (``lambda``
-  the smallest decay rate, estimated from the series itself) makes the ratio ``w / sqrt(lambda^2 + w^2) < 1`` for a
-  symmetric ``W``; a sinusoid whose series is still slow after :data:`_MAX_TERMS` terms is solved directly with a
-  complex sparse LU of ``W + i w I``. Every column is checked by its residual.
-- the transient, ``C exp(-W t) z0`` at the samples: from the shift-invert Krylov space of ``(W + sigma I)^-1`` on
-  ``z0`` (Arnoldi, ``m`` vectors), ``exp(-W t) z0 ~ |z0| V exp(-t G) e1`` with ``G = H^-1 - sigma I``. The space
-  captures the slow modes in a few dozen vectors; the fast ones (a boundary layer of a few fast time constants) it
-  resolves poorly, so a sample is taken from it only where two space sizes agree to round-off, and the samples
-  before that (the boundary layer) come from :func:`scipy.sparse.linalg.expm_multiply` on the sparse ``Acl``.
+  ``X = (W + i w I)^-1 b_j``. For ``w`` below ``0.6 lambda`` (``lambda`` the slowest decay rate, estimated from the
+  first two powers) this is the Neumann series ``X = sum_k (-i w)^k W^-(k+1) b_j``: one ``m``-right-hand-side solve
+  per term serves every sinusoid at once. Faster sinusoids, and any series not converged after :data:`_MAX_TERMS`
+  terms, are solved directly with a complex sparse LU of ``W + i w I`` per frequency. Every column is checked by
+  its residual; a mode at 0 (``W`` singular, e.g. an uncontrolled consensus mode) sends every sinusoid to the
+  direct solve.
+- the transient, ``C exp(-W t) z0`` at the samples: from the shift-invert Krylov space of ``W^-1`` on ``z0``
+  (Arnoldi, ``m`` vectors), ``exp(-W t) z0 ~ |z0| V exp(-t G) e1`` with ``G = H^-1`` (``H`` the Hessenberg matrix;
+  a tiny shift ``W + sigma I`` when ``W`` is singular). The space captures the slow modes in a few dozen vectors;
+  the fast ones (a boundary layer of a few fast time constants) it resolves poorly, so a sample is taken from it
+  only where two space sizes agree to round-off, and the samples before that (the boundary layer) come from
+  :func:`scipy.sparse.linalg.expm_multiply` on the sparse ``Acl``.
 
 Exactness is that of the dense path (round-off), established per run: residuals for ``Pi``, agreement of nested
 Krylov spaces for the transient. At 10,000 states, 100 inputs and 200 sinusoids this takes seconds and tens of MB.
@@ -42,8 +44,10 @@ from ._measured import _exostate
 __all__ = ["simulate_sparse"]
 
 _BLOWUP = 1e12
-# Neumann terms before a sinusoid is solved directly instead (its series converges slower than 0.8 per term).
-_MAX_TERMS = 160
+# Sinusoids up to this fraction of the slowest decay rate are summed as a series (at most about 70 terms); the
+# faster ones, and any whose series has not converged after _MAX_TERMS terms, are solved directly.
+_SERIES_RATIO = 0.6
+_MAX_TERMS = 100
 # Relative size of the last Neumann term, and of a steady-state residual, accepted as round-off.
 _TERM_TOL = 1e-16
 _RESIDUAL_TOL = 1e-9  # as the dense path's Sylvester solve (relative to the input column)
@@ -90,12 +94,11 @@ def _steady_state(
 ) -> tuple[np.ndarray, _ShiftedLU, dict[str, Any]]:
     """``X[:, i] = (W + i w_i I)^-1 B[:, channel_i]`` for every sinusoid ``i`` (complex, n x n_sinusoids).
 
-    Returns ``X``, the LU of ``W + sigma I`` it used (reused for the transient) and what it did.
+    Returns ``X``, the LU of ``W`` it used (reused for the transient) and what it did.
     """
     n, m = B.shape
-    w_max = float(np.max(freq, initial=0.0))
     lu = _ShiftedLU(W, 0.0)
-    info: dict[str, Any] = {"sigma": 0.0, "terms": 0, "direct": 0, "singular": lu.singular}
+    info: dict[str, Any] = {"terms": 0, "direct": 0, "singular": lu.singular}
     if freq.size == 0:
         return np.zeros((n, 0), dtype=complex), lu, info
     if lu.singular:
@@ -103,25 +106,20 @@ def _steady_state(
         # directly, and a zero frequency, which resonates, fails the residual check.
         X = np.full((n, freq.size), np.nan + 0j)
         return _direct(W, B, freq, channel, X, np.arange(freq.size), info), lu, info
-    # Estimate the smallest decay rate lambda from the first powers (W^-1 b ~ b / lambda): the series in
-    # (W + sigma I)^-1 converges like w / sqrt(lambda^2 + w^2) with sigma = w^2 / lambda, against w / lambda at 0.
+    # The smallest decay rate lambda, estimated from the first powers (W^-1 b ~ b / lambda for a slow b): the series
+    # converges like w / lambda per term, so sinusoids above _SERIES_RATIO lambda are solved directly at once.
     V = lu.solve(B)
     V2 = lu.solve(V)
     ratio = float(np.max(np.linalg.norm(V2, axis=0) / np.maximum(np.linalg.norm(V, axis=0), np.finfo(float).tiny)))
     lam = 1.0 / ratio if ratio > 0 else np.inf
-    if w_max > 0.5 * lam:
-        sigma = w_max**2 / lam
-        lu = _ShiftedLU(W, sigma)
-        info["sigma"] = sigma
-        V = lu.solve(B)
-        V2 = None
-    step = info["sigma"] - 1j * freq
+    series = freq <= _SERIES_RATIO * lam
+    step = -1j * freq
     # X = Xr + i Xi accumulated in real arithmetic: term k of sinusoid i is coef_i V[:, channel_i].
     Xr = np.zeros((n, freq.size))
     Xi = np.zeros((n, freq.size))
     tmp = np.empty((n, freq.size))
     coef = np.ones(freq.size, dtype=complex)
-    done = np.zeros(freq.size, dtype=bool)
+    done = ~series
     small = np.zeros(freq.size, dtype=int)  # consecutive negligible terms
     x_size = np.zeros(freq.size)
     for k in range(_MAX_TERMS):
@@ -143,9 +141,10 @@ def _steady_state(
             break
         with np.errstate(over="ignore", invalid="ignore"):
             coef = np.where(done, 0.0, coef * step)
-        V = V2 if (k == 0 and V2 is not None) else lu.solve(V)
+        V = V2 if k == 0 else lu.solve(V)
     X = Xr + 1j * Xi
     del Xr, Xi, tmp
+    done &= series
     X = _direct(W, B, freq, channel, X, np.flatnonzero(~done), info)
     return X, lu, info
 
@@ -354,10 +353,6 @@ def simulate_sparse(
     channel = np.argmax(np.abs(sines), axis=0) if q else np.zeros(0, dtype=int)
     amp = sines[channel, np.arange(q)] if q else np.zeros(0)
     X, lu, info = _steady_state(W, B, freq, channel)
-    if lu.sigma != 0.0:
-        # The transient's Krylov space must resolve the slowest modes: shift-invert about 0, not about the shift
-        # that suits fast exploration.
-        lu = _ShiftedLU(W, 0.0)
     if lu.singular:
         # A marginal mode at 0: shift-invert about a tiny positive shift instead (the mode is still resolved first).
         lu = _ShiftedLU(W, np.sqrt(np.finfo(float).eps) * _norm1(W))
