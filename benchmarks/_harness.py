@@ -43,7 +43,7 @@ __all__ = [
 # Keys of every case's result (``sptoolbox bench --json``), in table order.
 RESULT_KEYS = ("simulate_s", "learn_s", "certify_s", "total_s", "rel_error", "samples", "unknowns", "peak_mb")
 # Result keys a target may bound (``<key>_max`` / ``<key>_min`` in targets.toml).
-TARGET_METRICS = RESULT_KEYS + ("iterations", "speedup_learn", "speedup_simulate", "speedup_total")
+TARGET_METRICS = RESULT_KEYS + ("iterations", "rss_peak_mb", "speedup_learn", "speedup_simulate", "speedup_total")
 DEFAULT_REPEATS = 5
 # Environment variables that set the BLAS thread count (read when numpy / scipy load their BLAS).
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -53,6 +53,24 @@ PEAK_MB_METHOD = (
     "tracemalloc peak (10^6 bytes) of one extra, untimed run of the learn phase; counts numpy/Python "
     "allocations, not BLAS/LAPACK internal workspace"
 )
+
+
+RSS_PEAK_MB_METHOD = (
+    "peak resident set of the bench process so far (getrusage ru_maxrss, 10^6 bytes): every phase, SuperLU / "
+    "LAPACK workspace included; an upper bound for this case when other cases ran before it in the same process"
+)
+
+
+def _rss_peak_mb() -> float | None:
+    """``ru_maxrss`` of this process in 10^6 bytes (kilobytes on Linux, bytes on macOS); ``None`` without it."""
+    try:
+        import resource
+        import sys
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    except (ImportError, OSError):  # pragma: no cover - Windows
+        return None
+    return peak / 1e6 if sys.platform == "darwin" else peak * 1024 / 1e6
 
 
 class TargetsError(ValueError):
@@ -373,6 +391,8 @@ def run_case(name: str, *, quick: bool = False, repeats: int | None = None, memo
         "cpu_s": {k: statistics.median(v) for k, v in cpu.items()},
         "runs_s": runs,
         "peak_mb_method": PEAK_MB_METHOD if memory else None,
+        "rss_peak_mb": _rss_peak_mb(),
+        "rss_peak_mb_method": RSS_PEAK_MB_METHOD,
         "description": problem.description or spec.summary,
         "reference": problem.reference,
         "notes": list(problem.notes),

@@ -58,8 +58,7 @@ def _problem(learner: str, plant: Any = None, n_intervals: int = N_INTERVALS) ->
     """The simulate / learn / certify phases of a reduced design (``"central"`` or ``"decentral"``) on ``plant``
     (default :func:`network1000_plant`) with ``n_intervals`` learning intervals of 0.01 s."""
     from sptoolbox.learn import ClusterADP, DecentralizedClusterADP
-    from sptoolbox.models import LTISystem
-    from sptoolbox.network_workflow import _initial_gains, _learner_dims, network_band
+    from sptoolbox.network_workflow import _initial_gains, _learner_dims, network_band, reduced_experiment_system
     from sptoolbox.reference import central_reference, decentral_gain_cost, decentral_reference, reduced_gain_cost
     from sptoolbox.sim import ExcitationWarning, design_exploration, simulate
 
@@ -71,8 +70,7 @@ def _problem(learner: str, plant: Any = None, n_intervals: int = N_INTERVALS) ->
     discard = 10.0 / net.fast_bandwidth
     n_record = n_intervals + int(np.ceil(discard / interval - 1e-9))
     clusters = [list(c) for c in net.clusters]
-    full = net.full()
-    system = LTISystem(full.A, full.B @ net.M)
+    system = reduced_experiment_system(plant)  # sparse (no dense n x n matrix) from 256 states on
 
     def run_simulation() -> Any:
         K0 = _initial_gains(plant, learner)  # the behaviour gain is checked to stabilize: part of the phase
@@ -133,3 +131,17 @@ def network1000_central(quick: bool) -> Problem:
 def network1000_decentral(quick: bool) -> Problem:
     """1,000 agents / 20 clusters, one 2-unknown iteration per cluster (Algorithm 3) vs the decoupled Kbar^alpha."""
     return _problem("decentral")
+
+
+def network10000_plant() -> Any:
+    """10,000 agents in 100 clusters of 100, of the same family (internal weights 20..40, external 0.01..0.05)."""
+    return network_plant([100] * 100, name="network10000")
+
+
+@case("network10000_decentral", skip_quick="10,000-agent network: about 30 s per run; skipped by --quick")
+def network10000_decentral(quick: bool) -> Problem:
+    """10,000 agents / 100 clusters, Algorithm 3 end to end on the sparse network (no dense n x n matrix anywhere)."""
+    problem = _problem("decentral", network10000_plant())
+    problem.notes.append("simulated on the sparse network (sim/_sparse.py); the cost of the gain by low-rank ADI "
+                         "and the poles by ARPACK (the r + 2 rightmost)")
+    return problem

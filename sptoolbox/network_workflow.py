@@ -19,10 +19,31 @@ from .models import NetworkPlant
 from .models._checks import HURWITZ_RTOL, hurwitz_margin, is_hurwitz
 from .workflow import LearningRun, LearningSettings
 
-__all__ = ["NetworkLearner", "run_network_learning", "judge_network", "network_band"]
+__all__ = ["NetworkLearner", "run_network_learning", "judge_network", "network_band", "reduced_experiment_system"]
 
 NetworkLearner = Literal["full", "central", "decentral"]
 NETWORK_LEARNERS = ("full", "central", "decentral")
+
+#: From this many states on, the reduced designs' experiment is simulated on the sparse network
+#: (:meth:`~sptoolbox.models.ClusteredNetwork.sparse_system`, ``sim/_sparse.py``) instead of its dense form: measured
+#: at 500 agents, 0.35 s vs 0.69 s (central) and 0.16 s vs 0.59 s (decentral); at 250 about equal.
+SPARSE_SIMULATION_STATES = 256
+
+
+def reduced_experiment_system(plant: NetworkPlant) -> Any:
+    """The plant ``(A, B M)`` that a reduced design explores: sparse from :data:`SPARSE_SIMULATION_STATES` states.
+
+    Returns
+    -------
+    LTISystem or SparseLTISystem
+    """
+    from .models import LTISystem
+
+    net = plant.network
+    if net.n_states >= SPARSE_SIMULATION_STATES:
+        return net.sparse_system(cluster_inputs=True)
+    full = net.full()
+    return LTISystem(full.A, full.B @ net.M)
 
 
 def network_band(
@@ -177,7 +198,6 @@ def run_network_learning(
     -------
     LearningRun
     """
-    from .models import LTISystem
     from .sim import ExcitationWarning, design_exploration, simulate
     from .trajectory import Trajectory
 
@@ -196,11 +216,10 @@ def run_network_learning(
                                          seed=settings.seed)
     discard = settings.discard if settings.discard is not None else 10.0 / net.fast_bandwidth
     n_record = settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
-    A, B = net.full().A, net.full().B
     if learner == "full":
-        system, measure = LTISystem(A, B), "full"
+        system, measure = net.full(), "full"
     else:
-        system, measure = LTISystem(A, B @ net.M), net.T
+        system, measure = reduced_experiment_system(plant), net.T
     t0 = time.perf_counter()
     # The reduced learners read y = T x only: the state is then propagated at interval boundaries alone.
     traj = simulate(system, exploration, n_intervals=n_record, interval=settings.interval, substeps=settings.substeps,
