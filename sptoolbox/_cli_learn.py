@@ -81,6 +81,9 @@ def register(sub: Any) -> None:
     p.add_argument("--data", metavar="FILE", help="learn from recorded data (.csv or .npz) instead of simulating")
     p.add_argument("--design", metavar="FILE", help="model file whose [design] table gives the weights "
                    "(default: SYSTEM's)")
+    p.add_argument("--workers", type=_positive_int, default=1, metavar="N",
+                   help="threads for the per-cluster iterations of --learner decentral (default 1; same result for "
+                   "any N; pays on long records, see docs/benchmarks.md)")
     p.add_argument("--certify", action="store_true",
                    help="attach the full certificate of the learned gain (LMIs, eps*, cost bound) under "
                    "'certificate' (SP plants)")
@@ -119,7 +122,7 @@ def _settings(args: argparse.Namespace) -> Any:
     return LearningSettings(n_intervals=args.samples, interval=args.interval or 0.01, substeps=args.substeps,
                             seed=args.seed, band=args.band, discard=getattr(args, "discard", None),
                             noise_std=args.noise, tol=getattr(args, "tol", 1e-8),
-                            max_iter=getattr(args, "max_iter", 50))
+                            max_iter=getattr(args, "max_iter", 50), workers=getattr(args, "workers", 1))
 
 
 _LEARNER_TEXT = {
@@ -149,6 +152,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     if args.learner == "output" and (is_network or args.data):
         raise ModelError("--learner output simulates an SP plant with an output matrix C (e.g. chow-kokotovic-output);"
                          " networks and --data are not supported (see sptoolbox.paper.table_2 for networks)")
+    if args.workers != 1 and args.learner != "decentral":
+        raise ModelError(f"--workers applies to --learner decentral (per-cluster iterations); got --learner "
+                         f"{args.learner}")
     if args.certify and is_network:
         raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
     design_plant = _design_plant(args.design, plant) if args.design else plant

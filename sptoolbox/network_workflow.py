@@ -240,7 +240,7 @@ def run_network_learning(
         s = net.state_dim
         K0_blocks = [K0[a * s : (a + 1) * s, a * s : (a + 1) * s] for a in range(net.n_clusters)]
         est = DecentralizedClusterADP(clusters=clusters, state_dim=s, Q=list(d.Q_cluster), R=list(d.R_cluster),
-                                      K0=K0_blocks, **common)
+                                      K0=K0_blocks, n_jobs=settings.workers, **common)
     est.fit(traj)
     t2 = time.perf_counter()
     verdict = judge_network(plant, learner, est.K_)

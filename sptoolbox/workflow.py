@@ -48,6 +48,9 @@ class LearningSettings:
         Standard deviation of additive measurement noise on the recorded signal.
     tol, max_iter : float, int
         Stopping rule of the Kleinman iteration.
+    workers : int
+        Threads for the per-cluster iterations of the decentralized network learner (``n_jobs`` of
+        :class:`~sptoolbox.learn.DecentralizedClusterADP`); the result does not depend on it.
     """
 
     n_intervals: int = 2000
@@ -59,6 +62,7 @@ class LearningSettings:
     noise_std: float = 0.0
     tol: float = 1e-8
     max_iter: int = 50
+    workers: int = 1
 
 
 def exploration_band(plant: Plant, learner: LearnerKind) -> tuple[float, float]:

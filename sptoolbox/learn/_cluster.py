@@ -216,6 +216,10 @@ class DecentralizedClusterADP(ClusterADP):
         Agent indices of each cluster (0-based, any order, a partition).
     state_dim : int, optional
         Agent state dimension ``s``.
+    n_jobs : int, optional
+        Threads for the per-cluster iterations (``None`` or 1: serial; -1: one per CPU). The clusters are
+        independent, so the result is the same for any value (bit for bit); see docs/benchmarks.md for when
+        threads pay (numpy releases the GIL only inside its array loops).
 
     Other Parameters
     ----------------
@@ -256,6 +260,27 @@ class DecentralizedClusterADP(ClusterADP):
 
     _fitted_attrs = OffPolicyADP._fitted_attrs | {"gains_", "n_iter_per_cluster_"}
 
+    def __init__(self, *, clusters: Any, state_dim: int | None = None, n_jobs: int | None = None,
+                 **kwargs: Any) -> None:
+        super().__init__(clusters=clusters, state_dim=state_dim, **kwargs)
+        self.n_jobs = n_jobs
+
+    def get_params(self) -> dict[str, Any]:
+        """Hyperparameters passed to ``__init__``, by name."""
+        return {**super().get_params(), "n_jobs": self.n_jobs}
+
+    def _threads(self, r: int) -> int:
+        """Worker threads for ``r`` clusters from ``n_jobs``."""
+        import os
+
+        n_jobs = self.n_jobs
+        if n_jobs is None:
+            return 1
+        if isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral) or not (n_jobs >= 1 or n_jobs == -1):
+            raise ModelError(f"n_jobs must be a positive integer, -1 (one per CPU) or None; got {n_jobs!r}")
+        n = (os.cpu_count() or 1) if n_jobs == -1 else int(n_jobs)
+        return max(1, min(n, r))
+
     @property
     def condition_(self) -> float:
         """Largest condition number over the clusters (computed on first access)."""
@@ -292,8 +317,10 @@ class DecentralizedClusterADP(ClusterADP):
         K0s = self._per_cluster(self.K0, r, "K0") if self.K0 is not None else [None] * r
         interval = self.interval if self.interval is not None else getattr(trajectory, "interval", None)
 
-        gains, Ps, histories, iters, datas, conv = [], [], [], [], [], []
-        for a in range(r):
+        threads = self._threads(r)
+
+        def fit_cluster(a: int) -> tuple[Any, Any]:
+            # Cluster a sees its own columns of y and u_tilde and its own weights only.
             cols = slice(a * s, (a + 1) * s)
             try:
                 Q, R, K0 = validate_weights(Qs[a], Rs[a], K0s[a], s, s, f"y^{a}")
@@ -306,6 +333,18 @@ class DecentralizedClusterADP(ClusterADP):
                                          raise_on_max_iter=bool(self.raise_on_max_iter))
             except ConvergenceError as exc:
                 raise ConvergenceError(f"cluster {a}: {exc}", exc.history) from None
+            return data, res
+
+        if threads == 1:
+            results = [fit_cluster(a) for a in range(r)]
+        else:
+            from concurrent.futures import ThreadPoolExecutor
+
+            # map returns in cluster order, so the first failing cluster (in order) is the one reported.
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                results = list(pool.map(fit_cluster, range(r)))
+        gains, Ps, histories, iters, datas, conv = [], [], [], [], [], []
+        for a, (data, res) in enumerate(results):
             if not res.converged:
                 warnings.warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
                               "keeping its last iterate", RuntimeWarning, stacklevel=2)

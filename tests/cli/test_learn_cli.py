@@ -104,3 +104,23 @@ def test_demo_json(capsys, tmp_path, monkeypatch):
     assert d["rows"][1]["K_rel_gap"] == pytest.approx(0.237, abs=1e-3)  # paper's K is 23.7 % off Kbar
     assert d["rows"][2]["K_rel_gap"] <= 0.01
     assert d["figure"] is None or (tmp_path / d["figure"]).exists()
+
+
+def test_learn_decentral_workers_gives_the_same_gain(capsys):
+    # --workers runs the per-cluster iterations on threads (issue 8); the gain does not depend on it.
+    code1, out1, err1 = run(capsys, "learn", "network25", "--learner", "decentral", "--json")
+    code2, out2, err2 = run(capsys, "learn", "network25", "--learner", "decentral", "--workers", "2", "--json")
+    assert code1 == 0 and code2 == 0, err1 + err2
+    assert json.loads(out1)["K"] == json.loads(out2)["K"]
+
+
+@pytest.mark.parametrize("argv, match", [
+    (("learn", "network25", "--learner", "central", "--workers", "2"), "--workers applies to --learner decentral"),
+    (("learn", "network25", "--learner", "decentral", "--workers", "0"), "--workers"),
+])
+def test_learn_workers_refused_where_it_does_not_apply(capsys, argv, match):
+    with pytest.raises(SystemExit) as exc:
+        code = main(list(argv))
+        raise SystemExit(code)
+    _, err = capsys.readouterr()
+    assert exc.value.code == 2 and match in err and len(err.strip().splitlines()) == 1

@@ -113,6 +113,32 @@ def test_decentralized_gains_near_decoupled_kbar(network):
     assert est.residual_ == max(h[-1].relative_residual for h in est.history_) and est.residual_ < 0.05
 
 
+@pytest.mark.parametrize("n_jobs", [2, 3, -1])
+def test_decentralized_threads_give_the_same_gains_bit_for_bit(network, n_jobs):
+    kw = dict(clusters=network["clusters"], Q=[10.0, 20.0, 5.0, 1.0], R=1.0, K0=1.0, discard=1.0)
+    serial = DecentralizedClusterADP(**kw).fit(network["traj"])
+    threaded = DecentralizedClusterADP(n_jobs=n_jobs, **kw).fit(network["traj"])
+    assert np.array_equal(threaded.K_, serial.K_) and np.array_equal(threaded.P_, serial.P_)
+    assert threaded.n_iter_per_cluster_ == serial.n_iter_per_cluster_
+    assert threaded.get_params()["n_jobs"] == n_jobs
+
+
+@pytest.mark.parametrize("n_jobs", [0, -2, 1.5, True, "2"])
+def test_decentralized_bad_n_jobs(network, n_jobs):
+    est = DecentralizedClusterADP(clusters=network["clusters"], Q=10.0, R=1.0, K0=1.0, n_jobs=n_jobs)
+    with pytest.raises(ModelError, match=r"n_jobs must be a positive integer, -1 \(one per CPU\) or None"):
+        est.fit(network["traj"])
+
+
+def test_decentralized_threads_report_the_first_failing_cluster(network):
+    # Clusters 1 and 3 get a bad weight; with threads the error still names cluster 1, as the serial loop does.
+    Qs = [10.0, np.eye(2), 10.0, np.eye(3)]
+    for n_jobs in (None, 4):
+        with pytest.raises(DimensionError, match="cluster 1: Q has shape"):
+            DecentralizedClusterADP(clusters=network["clusters"], Q=Qs, R=1.0, K0=1.0, n_jobs=n_jobs).fit(
+                network["traj"])
+
+
 def test_decentralized_per_cluster_weights(network):
     Qs = [10.0, 20.0, 5.0, 1.0]
     est = DecentralizedClusterADP(clusters=network["clusters"], Q=Qs, R=1.0, K0=1.0, discard=1.0)

@@ -201,5 +201,55 @@ def test_bad_gains_and_size_limit():
     with pytest.raises(DimensionError, match=r"x0; expected \(25,\)"):
         reduced_gain_cost(net, np.eye(5), x0=np.ones(5))
     big = ClusteredNetwork.random([COST_LIMIT // 10 + 1] * 10, seed=1)
-    with pytest.raises(ModelError, match=r"refused above COST_LIMIT = 2000 states"):
-        reduced_gain_cost(big, np.eye(10))
+    with pytest.raises(ModelError, match=r"method='dense' .* refused above COST_LIMIT = 2000 states"):
+        reduced_gain_cost(big, np.eye(10), method="dense")
+    with pytest.raises(ModelError, match=r"unknown method 'schur'; expected one of 'auto', 'dense', 'lowrank'"):
+        decentral_gain_cost(net, [1.0] * 5, method="schur")
+    with pytest.raises(ModelError, match=r"method='lowrank' takes x0 or the default S0 = I, not a dense S0"):
+        reduced_gain_cost(net, np.eye(5), S0=np.eye(25), method="lowrank")
+
+
+@pytest.fixture(scope="module")
+def vector_net():
+    # Non-symmetric closed loops: two-state agents with a damped oscillator F.
+    return ClusteredNetwork.random([12, 9, 10], seed=5, state_dim=2, F=[[0.0, 1.0], [-1.0, -0.3]])
+
+
+@pytest.mark.parametrize("with_x0", [True, False])
+@pytest.mark.parametrize("which", ["scalar", "vector"])
+def test_lowrank_costs_match_the_dense_path(with_x0, which, vector_net):
+    net = ClusteredNetwork.random([30, 25, 35, 30], seed=4) if which == "scalar" else vector_net
+    rs, s, r = net.n_slow, net.state_dim, net.n_clusters
+    rng = np.random.default_rng(11)
+    x0 = rng.standard_normal(net.n_states) if with_x0 else None
+    K = central_reference(net, 10.0, 1.0).K + 0.05 * rng.standard_normal((rs, rs))
+    J_dense, poles_dense = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="dense", return_poles=True)
+    J_low, poles_low = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="lowrank", return_poles=True)
+    assert J_low == pytest.approx(J_dense, rel=1e-9)
+    assert_allclose(poles_low, poles_dense[: rs + 2], rtol=1e-8)  # the rightmost r s + 2
+    blocks = [np.eye(s) * g + 0.1 * rng.standard_normal((s, s)) for g in rng.uniform(1.0, 3.0, r)]
+    dense = decentral_gain_cost(net, blocks, 10.0, 1.0, x0=x0, method="dense")
+    low = decentral_gain_cost(net, blocks, 10.0, 1.0, x0=x0, method="lowrank")
+    assert low.stable and dense.stable
+    assert_allclose(low.J_cluster, dense.J_cluster, rtol=1e-9)
+    assert low.J == pytest.approx(dense.J, rel=1e-9)
+
+
+def test_lowrank_cost_of_an_unstable_gain_is_inf():
+    net = network25()
+    assert reduced_gain_cost(net, -0.1 * np.eye(5), 1.0, 1.0, method="lowrank") == np.inf
+    dc = decentral_gain_cost(net, [-0.1] * 5, 1.0, 1.0, method="lowrank")
+    assert dc.J == np.inf and not dc.stable and dc.poles[0].real > 0
+
+
+def test_auto_switches_to_lowrank_above_cost_limit(monkeypatch):
+    import sptoolbox.reference._network as network_module
+
+    net = ClusteredNetwork.random([10, 12, 8], seed=7)
+    K = central_reference(net, 10.0, 1.0).K
+    x0 = np.random.default_rng(3).standard_normal(net.n_states)
+    want = direct_cost(net, K, 10.0 * np.eye(3), np.eye(3), x0)
+    monkeypatch.setattr(network_module, "COST_LIMIT", 20)  # 30 states: above
+    _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
+    assert poles.shape == (net.n_slow + 2,)  # ARPACK's rightmost: the low-rank path ran
+    assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0) == pytest.approx(want, rel=1e-9)
