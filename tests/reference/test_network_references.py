@@ -177,6 +177,24 @@ def test_unstable_gain_costs_inf():
     assert closed_loop_eigenvalues(net, -0.1 * np.eye(5))[0].real > 0
 
 
+def test_symmetric_rightmost_eigenvalues_are_certified_or_refused():
+    from sptoolbox.reference._network import _symmetric_rightmost
+
+    net = ClusteredNetwork.random([30, 25, 35, 30], seed=4)
+    lam = np.linalg.eigvals(reduced_closed_loop(net, np.diag([0.5, 1.0, 2.0, 3.0])))
+    want = np.sort(lam.real)[::-1][:6]
+    fast = _symmetric_rightmost(net, np.diag([0.5, 1.0, 2.0, 3.0]), 6)
+    assert fast is not None
+    assert_allclose(np.sort(fast.real)[::-1], want, rtol=1e-9)
+    # An unstable loop (eigenvalues nearest 0 need not be the rightmost) and a non-symmetric one: not certified,
+    # so closed_loop_eigenvalues takes ARPACK's rightmost instead.
+    assert _symmetric_rightmost(net, -0.5 * np.eye(4), 6) is None
+    K_full = np.eye(4) + 0.1 * np.arange(16.0).reshape(4, 4)
+    assert _symmetric_rightmost(net, K_full, 6) is None
+    unstable = closed_loop_eigenvalues(net, -0.5 * np.eye(4), k=6)
+    assert unstable[0].real == pytest.approx(np.max(np.linalg.eigvals(reduced_closed_loop(net, -0.5 * np.eye(4))).real))
+
+
 def test_closed_loop_forms_agree():
     net = ClusteredNetwork.random([10, 12, 8], seed=7, shuffle=True)
     K = central_reference(net, 10.0, 1.0).K
@@ -226,7 +244,8 @@ def test_lowrank_costs_match_the_dense_path(with_x0, which, vector_net):
     J_dense, poles_dense = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="dense", return_poles=True)
     J_low, poles_low = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="lowrank", return_poles=True)
     assert J_low == pytest.approx(J_dense, rel=1e-9)
-    assert_allclose(poles_low, poles_dense[: rs + 2], rtol=1e-8)  # the rightmost r s + 2
+    # The rightmost r s + 2 (a conjugate pair may come in either order).
+    assert_allclose(np.sort_complex(poles_low), np.sort_complex(poles_dense[: rs + 2]), rtol=1e-8)
     blocks = [np.eye(s) * g + 0.1 * rng.standard_normal((s, s)) for g in rng.uniform(1.0, 3.0, r)]
     dense = decentral_gain_cost(net, blocks, 10.0, 1.0, x0=x0, method="dense")
     low = decentral_gain_cost(net, blocks, 10.0, 1.0, x0=x0, method="lowrank")
