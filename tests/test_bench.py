@@ -52,6 +52,14 @@ def test_registry_has_the_issue_3_cases():
     assert suite.CASES["baseline_network25_full"].baseline_of == "network25_full"
 
 
+def test_registry_has_the_issue_8_cases():
+    # Issue 8, "What to build": the network cases up to 10,000 agents (the largest skipped by --quick).
+    assert {"network1000_central", "network1000_decentral", "network10000_decentral"} <= set(suite.CASES)
+    assert suite.CASES["network10000_decentral"].skip_quick
+    targets = suite.load_targets()["network10000_decentral"]
+    assert targets["total_s_max"] == 60.0 and targets["rss_peak_mb_max"] == 4000.0
+
+
 def test_targets_file_parses_and_cites_sources():
     targets = suite.load_targets()
     assert set(targets) <= set(suite.CASES)
@@ -109,6 +117,8 @@ def test_quick_case_returns_the_documented_keys(quick_result: dict):
     assert set(res["checks"]) == {"rel_error_max", "learn_s_max"}
     assert res["checks"]["rel_error_max"] is True  # accuracy (not speed): the issue 3 target at eps = 0.01
     assert res["certificate"]["stable"] is True
+    # The process's peak resident set (every phase, C libraries included): at least numpy's and scipy's footprint.
+    assert isinstance(res["rss_peak_mb"], float) and res["rss_peak_mb"] > 20
 
 
 def test_sp_phases_learn_what_run_learning_learns(quick_result: dict):

@@ -64,9 +64,13 @@ def simulate(
 
     Parameters
     ----------
-    system : LTISystem, SingularlyPerturbedSystem or control.StateSpace
+    system : LTISystem, SingularlyPerturbedSystem, SparseLTISystem or control.StateSpace
         Continuous-time plant. A singularly perturbed system is simulated in original time through its
-        ``full()`` realization, state ``[y; z]``.
+        ``full()`` realization, state ``[y; z]``. A :class:`~sptoolbox.models.SparseLTISystem` (e.g. a large
+        network's :meth:`~sptoolbox.models.ClusteredNetwork.sparse_system`) is simulated without any dense
+        ``n x n`` matrix (``sim/_sparse.py``: steady-state response from one sparse LU, transient from a
+        shift-invert Krylov space, exact to round-off like the dense path); it needs ``record_state=False`` and
+        ``measure`` as a ``(p, n)`` matrix.
     exploration : SumOfSinusoids or None
         Exploration input ``e(t)`` with ``n_inputs`` channels; ``None`` for none.
     n_intervals : int
@@ -110,9 +114,11 @@ def simulate(
     DimensionError
         ``K0``, ``x0``, ``measure`` or the exploration do not fit the plant (the message names both shapes).
     ModelError
-        Invalid settings, a discrete-time plant, or ``measure="slow"`` for a plant without slow states.
+        Invalid settings, a discrete-time plant, ``measure="slow"`` for a plant without slow states, or a
+        ``SparseLTISystem`` with ``record_state=True`` or a string ``measure``.
     ComputationError
-        The state blows up: ``K0`` does not stabilize the plant. The message gives the time.
+        The state blows up: ``K0`` does not stabilize the plant. The message gives the time. For a
+        ``SparseLTISystem`` also: the exploration resonates with a closed-loop mode (no steady state).
 
     Examples
     --------

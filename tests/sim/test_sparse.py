@@ -132,7 +132,8 @@ def test_steady_state_solves_slow_series_directly():
     channel = np.array([0, 1, 0, 1])
     X, _, info = _steady_state(W, B, freq, channel)
     dense = W.toarray()
-    want = np.stack([np.linalg.solve(dense + 1j * w * np.eye(60), B[:, c]) for w, c in zip(freq, channel)], axis=1)
+    want = np.stack([np.linalg.solve(dense + 1j * w * np.eye(60), B[:, c])
+                     for w, c in zip(freq, channel, strict=True)], axis=1)
     assert info["direct"] >= 1
     assert_allclose(X, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
