@@ -10,12 +10,12 @@ where ``Pi`` (``Acl Pi - Pi S = -B H``) is the steady-state response to the expl
 from one real sparse LU of ``W``:
 
 - ``Pi``: for a sinusoid ``h sin(w t + phi)`` on input ``j`` its columns are ``h Re X``, ``h Im X`` with
-  ``X = (W + i w I)^-1 b_j``. For ``w`` below ``0.6 lambda`` (``lambda`` the slowest decay rate, estimated from the
-  first two powers) this is the Neumann series ``X = sum_k (-i w)^k W^-(k+1) b_j``: one ``m``-right-hand-side solve
-  per term serves every sinusoid at once. Faster sinusoids, and any series not converged after :data:`_MAX_TERMS`
-  terms, are solved directly with a complex sparse LU of ``W + i w I`` per frequency. Every column is checked by
-  its residual; a mode at 0 (``W`` singular, e.g. an uncontrolled consensus mode) sends every sinusoid to the
-  direct solve.
+  ``X = (W + i w I)^-1 b_j``. One Arnoldi process per input channel on ``W^-1`` (all channels in lockstep, one
+  multi-right-hand-side solve per step) spans ``W^-1 b_j, W^-2 b_j, ...``; every frequency's shifted system is then
+  a small least-squares problem in that one space with an exact residual norm (see :func:`_steady_state`). A
+  sinusoid that would need more than :data:`_ARNOLDI_MAX` steps is solved directly with a complex sparse LU of
+  ``W + i w I``. Every column is checked by its residual; a mode at 0 (``W`` singular, e.g. an uncontrolled
+  consensus mode) sends every sinusoid to the direct solve.
 - the transient, ``C exp(-W t) z0`` at the samples: from the shift-invert Krylov space of ``W^-1`` on ``z0``
   (Arnoldi, ``m`` vectors), ``exp(-W t) z0 ~ |z0| V exp(-t G) e1`` with ``G = H^-1`` (``H`` the Hessenberg matrix;
   a tiny shift ``W + sigma I`` when ``W`` is singular). The space captures the slow modes in a few dozen vectors;
@@ -44,12 +44,13 @@ from ._measured import _exostate
 __all__ = ["simulate_sparse"]
 
 _BLOWUP = 1e12
-# Sinusoids up to this fraction of the slowest decay rate are summed as a series (at most about 70 terms); the
-# faster ones, and any whose series has not converged after _MAX_TERMS terms, are solved directly.
-_SERIES_RATIO = 0.6
-_MAX_TERMS = 100
-# Relative size of the last Neumann term, and of a steady-state residual, accepted as round-off.
-_TERM_TOL = 1e-16
+# Steady state: the most Arnoldi steps per channel, the memory of the per-channel bases (bytes), how often the
+# shifted least-squares problems are checked, and their relative residual accepted as converged.
+_ARNOLDI_MAX = 64
+_ARNOLDI_BYTES = 400e6
+_ARNOLDI_CHECK = 4
+_ARNOLDI_TOL = 1e-13
+# Relative residual of a steady-state column accepted in the final check.
 _RESIDUAL_TOL = 1e-9  # as the dense path's Sylvester solve (relative to the input column)
 # Krylov space sizes tried for the transient, and the agreement between nested sizes accepted (relative to the
 # measured signal's size).
@@ -94,59 +95,85 @@ def _steady_state(
 ) -> tuple[np.ndarray, _ShiftedLU, dict[str, Any]]:
     """``X[:, i] = (W + i w_i I)^-1 B[:, channel_i]`` for every sinusoid ``i`` (complex, n x n_sinusoids).
 
-    Returns ``X``, the LU of ``W`` it used (reused for the transient) and what it did.
+    One Arnoldi process per input channel on ``W^-1`` (all channels in lockstep: one multi-right-hand-side solve
+    per step), ``W^-1 V_k = V_(k+1) H_k``. For a sinusoid of frequency ``w`` on that channel,
+    ``x = W^-1 V_k y = V_(k+1) H_k y`` has the residual ``(W + i w I) x - b = V_(k+1) ([I; 0] + i w H_k) y - beta v_1``,
+    so the best ``y`` is a (k+1) x k least-squares problem and its residual norm is exact: the shifted systems of
+    every frequency share the one space. A sinusoid not converged when the space stops growing (its predicted
+    steps exceed :data:`_ARNOLDI_MAX`, or the memory cap) gets a complex sparse LU of its own.
+
+    Returns ``X``, the LU of ``W`` (reused for the transient) and what it did.
     """
-    n, m = B.shape
+    n, _ = B.shape
     lu = _ShiftedLU(W, 0.0)
-    info: dict[str, Any] = {"terms": 0, "direct": 0, "singular": lu.singular}
-    if freq.size == 0:
-        return np.zeros((n, 0), dtype=complex), lu, info
+    q = freq.size
+    info: dict[str, Any] = {"arnoldi_steps": 0, "direct": 0, "singular": lu.singular}
+    X = np.full((n, q), np.nan + 0j)
+    if q == 0:
+        return X, lu, info
     if lu.singular:
-        # A mode at 0 (e.g. an uncontrolled consensus mode): no series converges; every sinusoid is solved
-        # directly, and a zero frequency, which resonates, fails the residual check.
-        X = np.full((n, freq.size), np.nan + 0j)
-        return _direct(W, B, freq, channel, X, np.arange(freq.size), info), lu, info
-    # The smallest decay rate lambda, estimated from the first powers (W^-1 b ~ b / lambda for a slow b): the series
-    # converges like w / lambda per term, so sinusoids above _SERIES_RATIO lambda are solved directly at once.
-    V = lu.solve(B)
-    V2 = lu.solve(V)
-    ratio = float(np.max(np.linalg.norm(V2, axis=0) / np.maximum(np.linalg.norm(V, axis=0), np.finfo(float).tiny)))
-    lam = 1.0 / ratio if ratio > 0 else np.inf
-    series = freq <= _SERIES_RATIO * lam
-    step = -1j * freq
-    # X = Xr + i Xi accumulated in real arithmetic: term k of sinusoid i is coef_i V[:, channel_i].
-    Xr = np.zeros((n, freq.size))
-    Xi = np.zeros((n, freq.size))
-    tmp = np.empty((n, freq.size))
-    coef = np.ones(freq.size, dtype=complex)
-    done = ~series
-    small = np.zeros(freq.size, dtype=int)  # consecutive negligible terms
-    x_size = np.zeros(freq.size)
-    for k in range(_MAX_TERMS):
-        Vc = V[:, channel]
-        # A slowly converging sinusoid's terms may overflow: it is solved directly below.
-        with np.errstate(over="ignore", invalid="ignore"):
-            np.multiply(Vc, np.where(done, 0.0, coef.real), out=tmp)
-            Xr += tmp
-            np.multiply(Vc, np.where(done, 0.0, coef.imag), out=tmp)
-            Xi += tmp
-            # The term's size |coef_i| max|V[:, channel_i]| against the sum's (refreshed while it still changes).
-            size = np.abs(coef) * np.abs(V).max(axis=0)[channel]
-        if k < 4 or k % 8 == 0:
-            x_size = np.maximum(np.abs(Xr).max(axis=0), np.abs(Xi).max(axis=0))
-        small = np.where(size <= _TERM_TOL * x_size, small + 1, 0)
-        done |= small >= 2
-        info["terms"] = k + 1
-        if done.all():
+        # A mode at 0 (e.g. an uncontrolled consensus mode): every sinusoid is solved directly, and a zero
+        # frequency, which resonates, fails the residual check.
+        return _direct(W, B, freq, channel, X, np.arange(q), info), lu, info
+    used, ci = np.unique(channel, return_inverse=True)  # channels that carry sinusoids; sinusoid -> its channel
+    Bc = B[:, used]
+    beta = np.linalg.norm(Bc, axis=0)
+    X[:, beta[ci] == 0] = 0.0  # no input on that channel: no response
+    c = used.size
+    m_max = int(min(_ARNOLDI_MAX, n - 1, max(1, _ARNOLDI_BYTES // (8 * n * c) - 1)))
+    V = np.empty((m_max + 1, n, c))
+    V[0] = Bc / np.where(beta > 0, beta, 1.0)
+    H = np.zeros((c, m_max + 1, m_max))
+    todo = np.flatnonzero(beta[ci] > 0)
+    history: list[np.ndarray] = []  # relative residuals of the open sinusoids at each check
+    k = 0
+    for j in range(m_max):
+        w = lu.solve(V[j])
+        for _ in range(2):  # classical Gram-Schmidt, twice, channel by channel
+            h = np.einsum("knc,nc->ck", V[: j + 1], w)
+            w -= np.einsum("knc,ck->nc", V[: j + 1], h)
+            H[:, : j + 1, j] += h
+        norm = np.linalg.norm(w, axis=0)
+        H[:, j + 1, j] = norm
+        # An invariant space (norm 0) is exact; the zero vector it appends changes nothing.
+        V[j + 1] = w / np.where(norm > 0, norm, 1.0)
+        k = j + 1
+        if k % _ARNOLDI_CHECK and k < m_max:
+            continue
+        res, Y = _shifted_least_squares(H[ci[todo], : k + 1, :k], freq[todo], k)
+        done = res <= _ARNOLDI_TOL
+        for i, s_ in enumerate(todo[done]):  # x = V_(k+1) H_k y, scaled back by beta
+            X[:, s_] = beta[ci[s_]] * (np.einsum("kn,k->n", V[: k + 1, :, ci[s_]], H[ci[s_], : k + 1, :k] @ Y[done][i]))
+        history = [h_[~done] for h_ in history] + [res[~done]]
+        todo = todo[~done]
+        if todo.size == 0 or not _worth_growing(history, k, m_max):
             break
-        with np.errstate(over="ignore", invalid="ignore"):
-            coef = np.where(done, 0.0, coef * step)
-        V = V2 if k == 0 else lu.solve(V)
-    X = Xr + 1j * Xi
-    del Xr, Xi, tmp
-    done &= series
-    X = _direct(W, B, freq, channel, X, np.flatnonzero(~done), info)
-    return X, lu, info
+    info["arnoldi_steps"] = k
+    return _direct(W, B, freq, channel, X, todo, info), lu, info
+
+
+def _shifted_least_squares(Hs: np.ndarray, w: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``min ||([I; 0] + i w H) y - e1||`` for a stack of (k+1) x k Hessenbergs ``Hs`` and frequencies ``w``.
+
+    Returns the relative residual norms (shape (s,)) and the solutions (s, k).
+    """
+    A = 1j * w[:, None, None] * Hs
+    A[:, np.arange(k), np.arange(k)] += 1.0
+    Qs, Rs = np.linalg.qr(A, mode="complete")
+    rhs = np.conj(Qs[:, 0, :])  # Q^H e1
+    Y = np.linalg.solve(Rs[:, :k, :k], rhs[:, :k, None])[..., 0]
+    return np.abs(rhs[:, k]), Y
+
+
+def _worth_growing(history: list[np.ndarray], k: int, m_max: int) -> bool:
+    """Whether some open sinusoid should converge within ``m_max`` steps at its recent rate (else: direct)."""
+    if len(history) < 2:
+        return True
+    now, before = history[-1], history[-2]
+    rate = (now / np.maximum(before, np.finfo(float).tiny)) ** (1.0 / _ARNOLDI_CHECK)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steps = np.where(rate < 1, np.log(_ARNOLDI_TOL / now) / np.log(rate), np.inf)
+    return bool(np.any(k + steps <= m_max))
 
 
 def _direct(
@@ -342,7 +369,8 @@ def simulate_sparse(
     Y : ndarray of shape (n_samples, p)
     E : ndarray of shape (n_samples, m)
     info : dict
-        The shift, Neumann terms, direct solves, residual, Krylov vectors and boundary-layer samples used.
+        What it did: ``arnoldi_steps`` and ``direct`` solves of the steady state, its worst ``residual``, ``singular``
+        (a mode at 0), the closed loop's ``nnz``, the transient's ``krylov_vectors`` and ``boundary_layer_samples``.
     """
     n, m = B.shape
     Acl = SparseLTISystem(A, B).closed_loop(K, C)

@@ -124,17 +124,19 @@ def test_exact_samples_chunks_join_without_a_gap():
     assert_allclose(got, want, rtol=1e-10, atol=1e-13)
 
 
-def test_steady_state_solves_slow_series_directly():
-    # Exploration 100 x faster than the slowest rate: the series would need thousands of terms.
+@pytest.mark.parametrize("freq", [[0.0, 10.0, 2e3, 5e4], [0.0, 0.05, 0.2, 1.0]])
+def test_steady_state_matches_dense_solves_at_any_frequency(freq):
+    # Up to 5e4 rad/s on a chain with rates 0.1..1e4: the Arnoldi space or, where it would grow too far, direct
+    # solves; either way every column equals the dense solve.
     W, _ = _stiff_chain(60)
     B = np.random.default_rng(3).standard_normal((60, 2))
-    freq = np.array([0.0, 10.0, 2e3, 5e4])
+    freq = np.array(freq)
     channel = np.array([0, 1, 0, 1])
     X, _, info = _steady_state(W, B, freq, channel)
     dense = W.toarray()
     want = np.stack([np.linalg.solve(dense + 1j * w * np.eye(60), B[:, c])
                      for w, c in zip(freq, channel, strict=True)], axis=1)
-    assert info["direct"] >= 1
+    assert info["arnoldi_steps"] >= 1 and info["residual"] <= 1e-9
     assert_allclose(X, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
 
@@ -176,6 +178,19 @@ def test_sparse_settings_that_need_dense_states_are_refused(network, kwargs, mat
         simulate(network.sparse_system(cluster_inputs=True), None, **args)
 
 
+def test_steady_state_falls_back_to_direct_solves_beyond_the_arnoldi_cap(monkeypatch):
+    import sptoolbox.sim._sparse as sparse_module
+
+    monkeypatch.setattr(sparse_module, "_ARNOLDI_MAX", 4)  # far too few steps for a stiff chain
+    W, _ = _stiff_chain(60)
+    B = np.random.default_rng(4).standard_normal((60, 1))
+    freq, channel = np.array([0.3, 3e3]), np.array([0, 0])
+    X, _, info = _steady_state(W, B, freq, channel)
+    want = np.stack([np.linalg.solve(W.toarray() + 1j * w * np.eye(60), B[:, 0]) for w in freq], axis=1)
+    assert info["direct"] >= 1
+    assert_allclose(X, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
 def test_sparse_system_validates_its_matrices():
     with pytest.raises(ModelError, match="scipy.sparse A"):
         SparseLTISystem(np.eye(3), np.ones((3, 1)))
@@ -210,5 +225,5 @@ def test_simulate_sparse_reports_what_it_did(network):
                                  e.phases.ravel(), rng.standard_normal(network.n_states), t, scale=1.0,
                                  blew_up=lambda when, spectral: ComputationError(when))
     assert info["residual"] < 1e-10
-    assert info["direct"] == 0 and info["terms"] > 1
+    assert info["direct"] == 0 and info["arnoldi_steps"] > 1
     assert 0 < info["krylov_vectors"] <= 192
