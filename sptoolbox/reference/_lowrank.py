@@ -17,6 +17,7 @@ convergent (checked by the residual) for a non-symmetric one.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,12 +26,63 @@ import scipy.sparse.linalg as spla
 
 from ..errors import ComputationError
 
-__all__ = ["wachspress_shifts", "lowrank_lyapunov"]
+__all__ = ["SparseLowRank", "wachspress_shifts", "lowrank_lyapunov"]
 
 # Residual norm, relative to ||F' F||, at which the iteration stops; the cost's relative error is about the same.
 ADI_TOL = 1e-13
 # Passes over the shift cycle before giving up (a non-symmetric loop may need more than Wachspress's count).
 _MAX_CYCLES = 4
+
+
+@dataclass(frozen=True, eq=False)
+class SparseLowRank:
+    """A closed loop ``Acl = A - U V`` kept as sparse ``A`` (n x n) plus a rank-r term (``U`` n x r, ``V`` r x n).
+
+    For feedback that couples everything (a full reduced gain: ``U V = B M K T`` has n^2 nonzeros) the shifted
+    solves go through the Woodbury identity on one sparse LU of ``A - s I`` and r extra right-hand sides.
+    """
+
+    A: Any
+    U: np.ndarray
+    V: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.A.shape
+
+    def norm1_bound(self) -> float:
+        """``||A||_1 + ||U||_1 ||V||_1 >= ||Acl||_1``, a bound on the eigenvalues' moduli."""
+        low_rank = np.abs(self.U).sum(axis=0).max() * np.abs(self.V).sum(axis=0).max()
+        return float(abs(self.A).sum(axis=0).max() + low_rank)
+
+
+def _shifted_solver(Acl: Any, s: float) -> Callable[[np.ndarray, bool], np.ndarray]:
+    """``R -> (Acl - s I)^-1 R`` (or ``(Acl' - s I)^-1 R`` with ``transpose``), from one sparse LU."""
+    n = Acl.shape[0]
+    eye = sp.eye_array(n, format="csc")
+    base = Acl.A if isinstance(Acl, SparseLowRank) else Acl
+    try:
+        lu = spla.splu(sp.csc_array(base - s * eye))
+    except RuntimeError as exc:
+        raise ComputationError(f"ADI: the shifted closed loop is singular at shift {s:.3g} ({exc})") from None
+    if not isinstance(Acl, SparseLowRank):
+        return lambda R, transpose: lu.solve(R, trans="T" if transpose else "N")
+    U, V = Acl.U, Acl.V
+    r = U.shape[1]
+    # (A_s - U V)^-1 = A_s^-1 + A_s^-1 U (I - V A_s^-1 U)^-1 V A_s^-1, and the transposed identity.
+    Z = lu.solve(U)
+    Zt = lu.solve(np.ascontiguousarray(V.T), trans="T")
+    cap = np.eye(r) - V @ Z
+    cap_t = cap.T  # = I - U' A_s^-T V'
+
+    def solve(R: np.ndarray, transpose: bool) -> np.ndarray:
+        if transpose:
+            Y = lu.solve(R, trans="T")
+            return Y + Zt @ np.linalg.solve(cap_t, U.T @ Y)
+        Y = lu.solve(R)
+        return Y + Z @ np.linalg.solve(cap, V @ Y)
+
+    return solve
 
 
 def _adi_factor(a: float, b: float, shifts: np.ndarray) -> float:
@@ -71,7 +123,7 @@ def wachspress_shifts(a: float, b: float, tol: float = ADI_TOL) -> np.ndarray:
 
 
 def lowrank_lyapunov(
-    Acl: sp.csc_array,
+    Acl: sp.csc_array | SparseLowRank,
     F: np.ndarray,
     collect: Callable[[np.ndarray], None],
     *,
@@ -83,8 +135,8 @@ def lowrank_lyapunov(
 
     Parameters
     ----------
-    Acl : sparse array of shape (n, n)
-        A stable closed loop.
+    Acl : sparse array of shape (n, n), or SparseLowRank
+        A stable closed loop (sparse plus low rank: solves by the Woodbury identity).
     F : ndarray of shape (n, k)
         Factor of the right-hand side.
     collect : callable
@@ -106,22 +158,15 @@ def lowrank_lyapunov(
     ComputationError
         The residual is still above ``tol`` after :data:`_MAX_CYCLES` passes over the shifts.
     """
-    n = Acl.shape[0]
     shifts = wachspress_shifts(*spectrum, tol=tol)
     R = np.array(F, dtype=float, copy=True)
     size = float(np.linalg.norm(R.T @ R, 2))
     if size == 0.0:
         return {"steps": 0, "residual": 0.0, "shifts": int(shifts.size)}
-    eye = sp.eye_array(n, format="csc")
-    W = sp.csc_array(-Acl)
     steps, residual = 0, 1.0
     for _ in range(_MAX_CYCLES):
         for s in shifts:
-            try:
-                lu = spla.splu(sp.csc_array(W + s * eye))
-            except RuntimeError as exc:  # pragma: no cover - W + s I with s > 0 is singular only if Acl is unstable
-                raise ComputationError(f"ADI: the shifted closed loop is singular at shift {s:.3g} ({exc})") from None
-            V = -lu.solve(R, trans="T" if transpose else "N")  # (Acl - s I)^-1 R, or its transpose
+            V = _shifted_solver(Acl, s)(R, transpose)  # (Acl - s I)^-1 R, or its transpose
             R += 2.0 * s * V
             collect(np.sqrt(2.0 * s) * V)
             steps += 1

@@ -249,14 +249,21 @@ def _lowrank_cost(
     blocks side by side) gives ``trace(W_b T_b P T_b') = ||Z^(b)||_F^2``, the squared norms of its columns. The
     costs are ``None`` when the closed loop is not Hurwitz (judged on the ``r s + 2`` rightmost poles, ARPACK).
     """
-    from ._lowrank import lowrank_lyapunov
+    from ._lowrank import SparseLowRank, lowrank_lyapunov
 
     lam = closed_loop_eigenvalues(network, K_, k=network.n_slow + 2)
     if not _hurwitz_poles(lam):
         return None, lam
     T = network.T
-    Acl = network.sparse_system(cluster_inputs=True).closed_loop(K_, T)
-    spectrum = (-float(np.max(lam.real)), float(np.abs(Acl).sum(axis=0).max()))
+    system = network.sparse_system(cluster_inputs=True)
+    Acl: Any
+    try:
+        Acl = system.closed_loop(K_, T)
+        b = float(np.abs(Acl).sum(axis=0).max())
+    except ModelError:  # a gain that couples everything (n^2 nonzeros): sparse plus rank r s, Woodbury solves
+        Acl = SparseLowRank(system.A, system.B @ K_, np.asarray(T))
+        b = Acl.norm1_bound()
+    spectrum = (-float(np.max(lam.real)), b)
     if x0 is not None:
         Y = np.zeros((T.shape[0], T.shape[0]))
 

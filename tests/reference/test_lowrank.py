@@ -59,3 +59,23 @@ def test_bad_spectrum_and_non_convergence_are_errors():
 def test_zero_right_hand_side_is_solved_without_steps():
     A = _stable_sparse(20, 4, True)
     assert lowrank_lyapunov(A, np.zeros((20, 1)), lambda Z: None, spectrum=(1.0, 1e3))["steps"] == 0
+
+
+@pytest.mark.parametrize("transpose", [False, True])
+def test_sparse_plus_low_rank_solves_by_woodbury(transpose):
+    from sptoolbox.reference._lowrank import SparseLowRank
+
+    A = _stable_sparse(80, 5, False)
+    rng = np.random.default_rng(6)
+    U, V = 0.3 * rng.standard_normal((80, 4)), rng.standard_normal((4, 80)) / 10
+    dense = A.toarray() - U @ V
+    lam = np.linalg.eigvals(dense)
+    assert lam.real.max() < 0
+    F = rng.standard_normal((80, 2))
+    blocks: list[np.ndarray] = []
+    low = SparseLowRank(A, U, V)
+    assert low.norm1_bound() >= np.abs(dense).sum(axis=0).max()
+    lowrank_lyapunov(low, F, blocks.append, spectrum=(-lam.real.max(), low.norm1_bound()), transpose=transpose)
+    Z = np.hstack(blocks)
+    X = sla.solve_continuous_lyapunov(dense.T if transpose else dense, -F @ F.T)
+    assert_allclose(Z @ Z.T, X, rtol=0, atol=1e-11 * np.abs(X).max())

@@ -272,3 +272,18 @@ def test_auto_switches_to_lowrank_above_cost_limit(monkeypatch):
     _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
     assert poles.shape == (net.n_slow + 2,)  # ARPACK's rightmost: the low-rank path ran
     assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0) == pytest.approx(want, rel=1e-9)
+
+
+@pytest.mark.parametrize("with_x0", [True, False])
+def test_lowrank_cost_of_a_full_gain_too_dense_to_form_uses_woodbury(with_x0, monkeypatch):
+    import sptoolbox.models._lti as lti
+
+    net = ClusteredNetwork.random([30, 25, 35, 30], seed=4)
+    rng = np.random.default_rng(12)
+    K = central_reference(net, 10.0, 1.0).K + 0.05 * rng.standard_normal((4, 4))
+    x0 = rng.standard_normal(net.n_states) if with_x0 else None
+    want = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="dense")
+    monkeypatch.setattr(lti, "SPARSE_NNZ_LIMIT", 2000)  # a full K on 120 agents adds 14,400 nonzeros: refused
+    with pytest.raises(ModelError, match="SPARSE_NNZ_LIMIT"):
+        net.sparse_system(cluster_inputs=True).closed_loop(K, net.T)
+    assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="lowrank") == pytest.approx(want, rel=1e-9)
