@@ -204,6 +204,10 @@ def run_network_learning(
     if learner not in NETWORK_LEARNERS:
         raise ModelError(f"learner must be one of {', '.join(NETWORK_LEARNERS)} for a network; found {learner!r}")
     settings = settings or LearningSettings()
+    workers = settings.workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ModelError(f"settings.workers must be a positive integer (threads for the decentral learner); "
+                         f"got {workers!r}")
     net, d = plant.network, plant.design
     _, m, unknowns = _learner_dims(plant, learner)
     K0 = _initial_gains(plant, learner)

@@ -25,6 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import ComputationError
+from ..models._sparse_linalg import chunked_solve
 
 __all__ = ["SparseLowRank", "wachspress_shifts", "lowrank_lyapunov"]
 
@@ -66,20 +67,20 @@ def _shifted_solver(Acl: Any, s: float) -> Callable[[np.ndarray, bool], np.ndarr
     except RuntimeError as exc:
         raise ComputationError(f"ADI: the shifted closed loop is singular at shift {s:.3g} ({exc})") from None
     if not isinstance(Acl, SparseLowRank):
-        return lambda R, transpose: lu.solve(R, trans="T" if transpose else "N")
+        return lambda R, transpose: chunked_solve(lu, R, "T" if transpose else "N")
     U, V = Acl.U, Acl.V
     r = U.shape[1]
     # (A_s - U V)^-1 = A_s^-1 + A_s^-1 U (I - V A_s^-1 U)^-1 V A_s^-1, and the transposed identity.
-    Z = lu.solve(U)
-    Zt = lu.solve(np.ascontiguousarray(V.T), trans="T")
+    Z = chunked_solve(lu, U)
+    Zt = chunked_solve(lu, np.ascontiguousarray(V.T), "T")
     cap = np.eye(r) - V @ Z
     cap_t = cap.T  # = I - U' A_s^-T V'
 
     def solve(R: np.ndarray, transpose: bool) -> np.ndarray:
         if transpose:
-            Y = lu.solve(R, trans="T")
+            Y = chunked_solve(lu, R, "T")
             return Y + Zt @ np.linalg.solve(cap_t, U.T @ Y)
-        Y = lu.solve(R)
+        Y = chunked_solve(lu, R)
         return Y + Z @ np.linalg.solve(cap, V @ Y)
 
     return solve

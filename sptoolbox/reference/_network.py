@@ -473,11 +473,13 @@ def closed_loop_eigenvalues(network: ClusteredNetwork, K: Any, *, k: int | None 
     Dense (all n s of them) up to ``DENSE_LIMIT`` states; above (or with ``k``), the ``k`` rightmost (default
     ``r s + 2``) by ARPACK. A symmetric closed loop (undirected graph, symmetric agents and gain, e.g. the
     decentralized design of scalar agents) goes through shift-invert Lanczos about 0 on one sparse LU, which finds
-    the eigenvalues nearest 0; that they are the rightmost is then certified by Sylvester's law of inertia (an LDL'
-    factorization of ``mu I - Acl`` with ``mu`` just right of the largest one found has only positive pivots, so no
-    eigenvalue lies right of ``mu``). Without that certificate (non-symmetric loop, an unstable one, a pivoted
-    factorization) the rightmost ones come from ARPACK ``which="LR"`` on the sparse operator. Measured at 10,000
-    states: 0.8 s + 0.1 s against 6.8 s, the same eigenvalues to 5e-10.
+    the eigenvalues nearest 0; that they are the ``k`` rightmost is then certified by Sylvester's law of inertia:
+    LDL' factorizations of ``mu I - Acl`` and ``nu I - Acl``, with ``mu`` just right of the largest one found and
+    ``nu`` just left of the smallest, have no and exactly ``k`` negative pivots, so no eigenvalue lies right of
+    ``mu`` and none was missed in between (copies of a repeated one included). Without that certificate
+    (non-symmetric loop, an unstable one, a pivoted factorization, a repeated eigenvalue cut by ``k``) the rightmost
+    ones come from ARPACK ``which="LR"`` on the sparse operator. Measured at 10,000 states: 0.8 s + 0.2 s against
+    6.8 s, the same eigenvalues to 5e-10.
 
     Returns
     -------
@@ -505,6 +507,7 @@ def closed_loop_eigenvalues(network: ClusteredNetwork, K: Any, *, k: int | None 
 def _symmetric_rightmost(network: ClusteredNetwork, K: Any, k: int) -> np.ndarray | None:
     """The ``k`` rightmost eigenvalues of a symmetric, stable sparse closed loop, certified; ``None`` otherwise."""
     from ..models._lti import SPARSE_NNZ_LIMIT
+    from ..models._sparse_linalg import negative_eigenvalue_count
 
     K_ = _reduced_gain(network, K)
     system = network.sparse_system(cluster_inputs=True)
@@ -517,23 +520,22 @@ def _symmetric_rightmost(network: ClusteredNetwork, K: Any, k: int) -> np.ndarra
     size = float(abs(Acl).sum(axis=0).max())
     if size == 0.0 or abs(Acl - Acl.T).max() > 1e-14 * size:
         return None
+    n = Acl.shape[0]
+    v0 = np.random.default_rng(0).standard_normal(n)  # a fixed start: the same poles on every call
     try:
-        lam = spla.eigsh(Acl, k=k, sigma=0.0, which="LM", return_eigenvectors=False)
+        lam = spla.eigsh(Acl, k=k, sigma=0.0, which="LM", v0=v0, return_eigenvectors=False)
     except (spla.ArpackNoConvergence, RuntimeError):  # RuntimeError: Acl singular (a mode at 0)
         return None
-    top = float(np.max(lam))
+    top, low = float(np.max(lam)), float(np.min(lam))
     if not top < 0:
         return None  # unstable or marginal: eigenvalues nearest 0 need not be the rightmost
-    mu = top + 1e-8 * size
-    n = Acl.shape[0]
-    try:
-        lu = spla.splu(sp.csc_array(mu * sp.eye_array(n, format="csc") - Acl), permc_spec="MMD_AT_PLUS_A",
-                       diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    except RuntimeError:
+    # Two inertia counts certify that the k found are the k rightmost, copies of repeated ones included:
+    # no eigenvalue right of mu = top + delta, and exactly k right of nu = low - delta.
+    delta = 1e-8 * size
+    eye = sp.eye_array(n, format="csc")
+    if negative_eigenvalue_count((top + delta) * eye - Acl) != 0:
         return None
-    # Without row pivoting the LU of a symmetric matrix is L D L' (U = D L'), so the signs of U's diagonal are the
-    # inertia: all positive means mu I - Acl is positive definite, i.e. every eigenvalue lies left of mu.
-    if not (np.array_equal(lu.perm_r, lu.perm_c) and np.all(lu.U.diagonal() > 0)):
+    if negative_eigenvalue_count((low - delta) * eye - Acl) != k:
         return None
     return lam.astype(complex)
 

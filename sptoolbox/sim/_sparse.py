@@ -18,13 +18,15 @@ from one real sparse LU of ``W``:
   consensus mode) sends every sinusoid to the direct solve.
 - the transient, ``C exp(-W t) z0`` at the samples: from the shift-invert Krylov space of ``W^-1`` on ``z0``
   (Arnoldi, ``m`` vectors), ``exp(-W t) z0 ~ |z0| V exp(-t G) e1`` with ``G = H^-1`` (``H`` the Hessenberg matrix;
-  a tiny shift ``W + sigma I`` when ``W`` is singular). The space captures the slow modes in a few dozen vectors;
-  the fast ones (a boundary layer of a few fast time constants) it resolves poorly, so a sample is taken from it
-  only where two space sizes agree to round-off, and the samples before that (the boundary layer) come from
-  :func:`scipy.sparse.linalg.expm_multiply` on the sparse ``Acl``.
+  a tiny shift ``W + sigma I`` when ``W`` is singular). Its defect ``r(t)`` (how far it is from solving the ODE)
+  is known in closed form from the Arnoldi relation, and its integral bounds the error for a dissipative loop
+  (:class:`_KrylovTransient`). The space grows until that bound over the record is below 1e-11 of the signal.
+  Fast modes the space does not resolve keep the bound up early on: the samples of that boundary layer come from
+  :func:`scipy.sparse.linalg.expm_multiply` on the sparse ``Acl``, and a second space restarts on the exact
+  state at its end and must meet the bound to the end of the record, or ``ComputationError`` is raised.
 
-Exactness is that of the dense path (round-off), established per run: residuals for ``Pi``, agreement of nested
-Krylov spaces for the transient. At 10,000 states, 100 inputs and 200 sinusoids this takes seconds and tens of MB.
+Accuracy is checked per run: residuals for ``Pi``, the defect bound for the transient, and a refusal near
+resonance, where the two parts cancel by more than 1e3 (each is accurate relative to its own size only). At 10,000 states, 100 inputs and 200 sinusoids this takes seconds and tens of MB.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import ComputationError
 from ..models import SparseLTISystem
+from ..models._sparse_linalg import chunked_solve
 from ._measured import _exostate
 
 __all__ = ["simulate_sparse"]
@@ -56,8 +59,12 @@ _RESIDUAL_TOL = 1e-9  # as the dense path's Sylvester solve (relative to the inp
 # measured signal's size).
 _KRYLOV_STEP, _KRYLOV_MAX = 16, 192
 _KRYLOV_TOL = 1e-11
-# Samples per expm_multiply call in the boundary layer (bounds memory at this many n-vectors).
+# Samples per expm_multiply call in the boundary layer (bounds memory at this many n-vectors), and the largest
+# ||Acl||_1 t it is allowed (its cost in sparse products grows like that).
 _EXPM_CHUNK = 256
+_EXPM_BUDGET = 2e5
+# Largest cancellation between the steady-state and transient parts of y accepted (near resonance).
+_CANCELLATION_MAX = 1e3
 
 
 # Condition number of W + sigma I above which the LU is treated as singular (a marginal mode at 0).
@@ -87,7 +94,7 @@ class _ShiftedLU:
         return not self.cond <= _SINGULAR_COND
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        return self.lu.solve(rhs)
+        return chunked_solve(self.lu, rhs)
 
 
 def _steady_state(
@@ -190,7 +197,7 @@ def _direct(
             raise ComputationError(
                 f"the closed loop resonates with the exploration frequency {w:.6g} rad/s (W + i w I is singular)"
             ) from None
-        X[:, sel] = lu_w.solve(B[:, channel[sel]].astype(complex))
+        X[:, sel] = chunked_solve(lu_w, B[:, channel[sel]].astype(complex))
         info["direct"] += sel.size
     residual = (W @ X + X * (1j * freq)) - B[:, channel]
     scale = np.maximum(np.abs(B[:, channel]).max(axis=0), np.finfo(float).tiny)
@@ -240,14 +247,20 @@ class _Arnoldi:
 
 
 def _krylov_samples(
-    CV: np.ndarray, H: np.ndarray, m: int, sigma: float, beta: float, t0: float, dt: float, n_samples: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``C exp(-W t) z0`` at ``t = t0 + k dt`` from the first ``m`` Krylov vectors; also the Ritz values of ``Acl``."""
+    CV: np.ndarray, H: np.ndarray, m: int, sigma: float, beta: float, s0: float, dt: float, n_samples: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Krylov approximation at ``s = s0 + k dt`` (time since the space's start state), from ``m`` vectors.
+
+    Returns ``C u_m(s)`` (n_samples, p), the last coefficient ``e_m' H_m^-1 c(s)`` that sets the defect (see
+    :func:`_transient`), and the Ritz values of ``Acl``. ``c(s) = beta expm(-s G) e1`` with ``G = H_m^-1 - sigma I``.
+    """
     Hm = H[:m, :m]
-    G = np.linalg.solve(Hm, np.eye(m)) - sigma * np.eye(m)  # the projection of W
-    c = beta * scipy.linalg.expm(-t0 * G)[:, 0]
+    Hinv = np.linalg.solve(Hm, np.eye(m))
+    G = Hinv - sigma * np.eye(m)  # the projection of W
+    c = beta * scipy.linalg.expm(-s0 * G)[:, 0]
     E = scipy.linalg.expm(-dt * G)
     out = np.empty((n_samples, CV.shape[0]))
+    last = np.empty(n_samples)
     # Samples in blocks: c_(k+j) = E^j c_k with the powers of E formed once per block.
     block = 64
     powers = np.empty((block, m, m))
@@ -259,8 +272,70 @@ def _krylov_samples(
         hi = min(lo + block, n_samples)
         cs = powers[: hi - lo] @ c  # (rows, m)
         out[lo:hi] = cs @ CVm.T
+        last[lo:hi] = cs @ Hinv[m - 1]
         c = E @ cs[-1]
-    return out, -np.linalg.eigvals(G)
+    return out, last, -np.linalg.eigvals(G)
+
+
+class _KrylovTransient:
+    """``C exp(-W s) z`` from a shift-invert Krylov space on ``z``, with the integral of its defect.
+
+    ``u_m(s) = V_m c(s)`` solves ``u' = -W u + r`` with the defect ``r(s) = -h_(m+1,m) (W + sigma I) v_(m+1)
+    e_m' H_m^-1 c(s)`` (from the Arnoldi relation), so the error ``e = u - u_m`` obeys ``e' = -W e - r``, ``e(0) = 0``:
+    ``||e(s)|| <= int_0^s ||exp(-(s-q) W)|| ||r(q)|| dq``. For a dissipative loop (``W + W'`` positive
+    semidefinite) ``||exp(-tau W)|| <= 1``, and the integral of ``||r||`` bounds the error.
+    """
+
+    def __init__(self, Acl: sp.csc_array, lu: _ShiftedLU, C: np.ndarray, z: np.ndarray) -> None:
+        self.Acl, self.lu, self.C = Acl, lu, C
+        self.beta = float(np.linalg.norm(z))
+        self.space = _Arnoldi(lu, z, _KRYLOV_MAX)
+        self.m = 0
+
+    def grow(self) -> bool:
+        """Add :data:`_KRYLOV_STEP` vectors; ``False`` when the space cannot grow (invariant or full)."""
+        m = self.space.extend(self.m + _KRYLOV_STEP)
+        grew = m > self.m
+        self.m = m
+        return grew
+
+    def evaluate(self, s0: float, dt: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Samples ``C u_m`` at ``s0 + k dt`` (k < n), the defect norms there, and the Ritz values."""
+        sp_, m = self.space, self.m
+        CV = np.asarray(self.C @ sp_.V[:, :m])
+        Y, last, ritz = _krylov_samples(CV, sp_.H, m, self.lu.sigma, self.beta, s0, dt, n)
+        if sp_.invariant:
+            return Y, np.zeros(n), ritz
+        v_next = sp_.V[:, m]
+        Wv = -(self.Acl @ v_next) + self.lu.sigma * v_next
+        scale = abs(sp_.H[m, m - 1]) * float(np.linalg.norm(Wv))
+        return Y, scale * np.abs(last), ritz
+
+
+def _cumulative_integral(f: np.ndarray, dt: float) -> np.ndarray:
+    """Trapezoid ``int_0^(k dt) f`` on a uniform grid, shape of ``f`` (0 at the first point)."""
+    out = np.zeros_like(f)
+    if f.size > 1:
+        out[1:] = np.cumsum(0.5 * dt * (f[1:] + f[:-1]))
+    return out
+
+
+def _defect_bound(
+    run: _KrylovTransient, t_start: float, t: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For a space started at ``t_start``: samples at ``t`` (all ``>= t_start``), and the error bound at each.
+
+    The bound integrates the defect from ``t_start``; the stretch before ``t[0]`` is integrated on its own grid.
+    """
+    Y, d, ritz = run.evaluate(float(t[0] - t_start), dt, t.size)
+    lead = 0.0
+    gap = float(t[0] - t_start)
+    if gap > 0:
+        n_pre = int(np.ceil(gap / dt - 1e-9)) + 1
+        h = gap / (n_pre - 1) if n_pre > 1 else 0.0
+        _, d_pre, _ = run.evaluate(0.0, h, n_pre)
+        lead = float(_cumulative_integral(d_pre, h)[-1])
+    return Y, lead + _cumulative_integral(d, dt), ritz
 
 
 def _transient(
@@ -269,53 +344,84 @@ def _transient(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``C exp(Acl t) z0`` at the uniform samples ``t`` (absolute times; ``z0`` is the state at ``t = 0``).
 
-    Krylov spaces of growing size ``m`` are compared with the previous size; samples from the last disagreement on
-    are taken from the larger space, the ones before from the exact sparse exponential. Growth stops when they
-    agree everywhere, when the disagreement stops shrinking, or at :data:`_KRYLOV_MAX` vectors.
+    A Krylov space on ``z0`` grows until its error bound (:class:`_KrylovTransient`) over the whole record is below
+    :data:`_KRYLOV_TOL` of the signal. Where the fast modes keep it above that, the samples up to the point
+    where the rest of the bound is small (the boundary layer) come from the exact sparse exponential, and a second
+    space restarts on the exact state there and must meet the bound to the end; otherwise ``ComputationError``.
     """
     n_samples, p = t.size, C.shape[0]
-    beta = float(np.linalg.norm(z0))
-    if beta == 0.0:
-        info["krylov_vectors"] = info["boundary_layer_samples"] = 0
+    info["krylov_vectors"] = info["boundary_layer_samples"] = 0
+    if float(np.linalg.norm(z0)) == 0.0:
         return np.zeros((n_samples, p)), np.zeros(0, dtype=complex)
-    dt = float(t[1] - t[0]) if n_samples > 1 else 0.0
-    space = _Arnoldi(lu, z0, _KRYLOV_MAX)
-    prev: np.ndarray | None = None
-    first_good = n_samples
-    m = 0
+    dt = float(t[1] - t[0]) if n_samples > 1 else 1.0
+    c_norm = float(np.sqrt(np.max(np.linalg.eigvalsh(C @ C.T))))
+    tol = _KRYLOV_TOL * max(y_scale, np.finfo(float).tiny) / max(c_norm, np.finfo(float).tiny)
+    info["transient_bound"] = "rigorous" if _dissipative(Acl) else "estimate"
+
+    run = _KrylovTransient(Acl, lu, C, z0)
+    restart = n_samples  # first sample whose tail bound is small: where a restart on the exact state would start
     while True:
-        m_new = space.extend(m + _KRYLOV_STEP)
-        grew = m_new > m
-        m = m_new
-        CV = np.asarray(C @ space.V[:, :m])
-        Y, ritz = _krylov_samples(CV, space.H, m, lu.sigma, beta, float(t[0]), dt, n_samples)
-        if space.invariant:
-            first_good = 0
+        grew = run.grow()
+        Y, bound, ritz = _defect_bound(run, 0.0, t, dt)
+        info["krylov_vectors"] = run.m
+        if bound[-1] <= tol:
+            return Y, ritz
+        ok = np.flatnonzero(bound[-1] - bound <= 0.5 * tol)
+        first = int(ok[0]) if ok.size else n_samples
+        if first >= 0.9 * restart or not grew:
+            restart = min(restart, first)
             break
-        if prev is not None:
-            tol = _KRYLOV_TOL * max(y_scale, float(np.abs(Y).max(initial=0.0)), np.finfo(float).tiny)
-            bad = np.flatnonzero(~(np.abs(Y - prev).max(axis=1) <= tol))
-            good = 0 if bad.size == 0 else int(bad[-1]) + 1
-            shrinking = good < 0.9 * first_good
-            first_good = good  # what this pair verified, for the larger space's samples
-            if first_good == 0 or not shrinking or not grew or m >= space.m_max:
-                break
-        prev = Y
-    info["krylov_vectors"] = m
-    info["boundary_layer_samples"] = first_good
-    if first_good > 0:
-        cost = _norm1(Acl) * float(t[first_good - 1])
-        if cost > 2e5:
+        restart = first
+    if restart >= n_samples:
+        raise ComputationError(
+            f"the transient's Krylov space ({run.m} vectors) does not resolve the closed loop (error bound "
+            f"{bound[-1]:.3g} against {tol:.3g}), e.g. a lightly damped fast mode; simulate it as a dense LTISystem"
+        )
+    # The boundary layer, exactly; then a space on the exact state at its end.
+    cost = _norm1(Acl) * float(t[restart])
+    if cost > _EXPM_BUDGET:
+        raise ComputationError(
+            f"the transient's boundary layer lasts {t[restart]:.3g} s, too stiff for the exact sparse exponential "
+            f"(||Acl||_1 t = {cost:.3g} > {_EXPM_BUDGET:.0e}); simulate it as a dense LTISystem"
+        )
+    Y = np.empty((n_samples, p))
+    Y[: restart + 1], z_b = _exact_samples(Acl, C, z0, t[: restart + 1])
+    info["boundary_layer_samples"] = restart + 1
+    if restart + 1 == n_samples:
+        return Y, ritz
+    run = _KrylovTransient(Acl, lu, C, z_b)
+    while True:
+        grew = run.grow()
+        Yr, bound, ritz = _defect_bound(run, float(t[restart]), t[restart:], dt)
+        info["krylov_vectors"] = max(info["krylov_vectors"], run.m)
+        if bound[-1] <= tol:
+            Y[restart + 1 :] = Yr[1:]
+            return Y, ritz
+        if not grew:
             raise ComputationError(
-                f"the transient needs a stiff exponential over {t[first_good - 1]:.3g} s (||Acl||_1 t = {cost:.3g}) "
-                "that the Krylov space does not resolve; simulate with a discard or fewer states"
+                f"the transient's Krylov space ({run.m} vectors) does not resolve the closed loop after its boundary "
+                f"layer (error bound {bound[-1]:.3g} against {tol:.3g}), e.g. a lightly damped fast mode; simulate "
+                "it as a dense LTISystem"
             )
-        Y[:first_good] = _exact_samples(Acl, C, z0, t[:first_good])
-    return Y, ritz
 
 
-def _exact_samples(Acl: sp.csc_array, C: np.ndarray, z0: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``C exp(Acl t_k) z0`` by :func:`scipy.sparse.linalg.expm_multiply`, a chunk of uniform samples at a time."""
+def _dissipative(Acl: sp.csc_array) -> bool:
+    """Whether ``Acl + Acl'`` is negative semidefinite (to round-off), so that ``||exp(Acl t)|| <= 1``."""
+    from ..models._sparse_linalg import negative_eigenvalue_count
+
+    n = Acl.shape[0]
+    size = max(_norm1(Acl), np.finfo(float).tiny)
+    S = -0.5 * (Acl + Acl.T) + 1e-12 * size * sp.eye_array(n, format="csc")
+    return negative_eigenvalue_count(S) == 0
+
+
+def _exact_samples(
+    Acl: sp.csc_array, C: np.ndarray, z0: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C exp(Acl t_k) z0`` by :func:`scipy.sparse.linalg.expm_multiply`, a chunk of uniform samples at a time.
+
+    Returns the samples and the state at ``t[-1]``.
+    """
     out = np.empty((t.size, C.shape[0]))
     z = spla.expm_multiply(Acl, z0, start=0.0, stop=float(t[0]), num=2, endpoint=True)[-1] if t[0] > 0 else z0
     out[0] = C @ z
@@ -326,7 +432,7 @@ def _exact_samples(Acl: sp.csc_array, C: np.ndarray, z0: np.ndarray, t: np.ndarr
         out[lo:hi] = Z[1:] @ C.T
         z = Z[-1]
         lo = hi
-    return out
+    return out, z
 
 
 def simulate_sparse(
@@ -417,4 +523,16 @@ def simulate_sparse(
         k = int(np.flatnonzero(bad)[0])
         spectral = float(np.max(ritz.real)) if ritz.size else float("nan")
         raise blew_up(f"by t = {t[k]:.6g} s (|y| > {_BLOWUP:.0e} x initial scale {scale:.3g})", spectral)
+    # Near resonance the steady state and the transient are both large and cancel: each is accurate relative to
+    # its own size only, so their sum would lose that many digits. Refuse rather than return it.
+    parts = max(y_scale, float(np.abs(Ytr).max(initial=0.0)))
+    total = float(np.abs(Y).max(initial=0.0))
+    info["cancellation"] = parts / total if total > 0 else 1.0
+    if total > 0 and parts > _CANCELLATION_MAX * total:
+        raise ComputationError(
+            f"the exploration is nearly resonant with a lightly damped closed-loop mode: the steady-state and "
+            f"transient parts of y cancel by a factor {parts / total:.3g} (more than {_CANCELLATION_MAX:.0e}), so "
+            "the sparse simulation would lose that many digits; move the exploration frequencies away from the mode, "
+            "or simulate the plant as a dense LTISystem"
+        )
     return Y, E, info

@@ -287,3 +287,33 @@ def test_lowrank_cost_of_a_full_gain_too_dense_to_form_uses_woodbury(with_x0, mo
     with pytest.raises(ModelError, match="SPARSE_NNZ_LIMIT"):
         net.sparse_system(cluster_inputs=True).closed_loop(K, net.T)
     assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="lowrank") == pytest.approx(want, rel=1e-9)
+
+
+def _star_of_cliques(r: int, size: int, w_in: float = 10.0, w_out: float = 0.3) -> ClusteredNetwork:
+    clusters = [list(range(a * size, (a + 1) * size)) for a in range(r)]
+    edges = [[a * size + i, a * size + j, w_in] for a in range(r) for i in range(size) for j in range(i + 1, size)]
+    edges += [[0, a * size, w_out] for a in range(1, r)]
+    return ClusteredNetwork(clusters, edges)
+
+
+def test_certified_poles_are_the_k_rightmost_with_multiplicity():
+    # Found in review: a star of 30 cliques has a 28-fold eigenvalue; k = 15 cuts it, and eigsh missed a copy while
+    # the one-sided certificate passed. The second inertia count refuses the cut, so ARPACK's answer is returned.
+    from sptoolbox.reference._network import _symmetric_rightmost
+
+    net = _star_of_cliques(30, 5)
+    K = 0.5 * np.eye(30)
+    k = 15
+    dense = np.sort(np.linalg.eigvalsh(reduced_closed_loop(net, K)))[::-1]
+    assert np.sum(np.abs(dense - dense[k - 1]) < 1e-9) > 1  # the k-th eigenvalue is repeated beyond k
+    for _ in range(5):  # the start vector is fixed now; repeat anyway
+        assert _symmetric_rightmost(net, K, k) is None
+    got = closed_loop_eigenvalues(net, K, k=k)
+    assert got[0].real == pytest.approx(dense[0], abs=1e-8)
+    # The simple rightmost eigenvalue alone is certified; with k covering all the copies, a certified answer (if
+    # Lanczos found every copy) must be exactly the rightmost ones.
+    assert_allclose(_symmetric_rightmost(net, K, 1).real, dense[:1], rtol=0, atol=1e-8)
+    k_all = int(np.flatnonzero(np.abs(dense - dense[k - 1]) < 1e-9)[-1]) + 1
+    fast = _symmetric_rightmost(net, K, k_all)
+    if fast is not None:
+        assert_allclose(np.sort(fast.real)[::-1], dense[:k_all], rtol=0, atol=1e-8)

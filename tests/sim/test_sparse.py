@@ -106,7 +106,7 @@ def test_transient_takes_the_boundary_layer_from_the_exact_exponential():
     t = 1e-4 * np.arange(3001)
     info: dict = {}
     Y, ritz = _transient(sp.csc_array(-W), _ShiftedLU(W, 0.0), C, z0, t, 1.0, info)
-    reference = _exact_samples(sp.csc_array(-W), C, z0, t)
+    reference, _ = _exact_samples(sp.csc_array(-W), C, z0, t)
     assert info["boundary_layer_samples"] > 0  # the fast modes are not in the Krylov space early on
     assert_allclose(Y, reference, rtol=0, atol=1e-10 * np.abs(reference).max())
     assert np.max(ritz.real) < 0
@@ -120,7 +120,9 @@ def test_exact_samples_chunks_join_without_a_gap():
     import scipy.linalg
 
     want = np.array([C @ (scipy.linalg.expm(dense * tk) @ z0) for tk in t[[0, 255, 256, 257, 511, 512, 699]]])
-    got = _exact_samples(sp.csc_array(-W), C, z0, t)[[0, 255, 256, 257, 511, 512, 699]]
+    samples, last = _exact_samples(sp.csc_array(-W), C, z0, t)
+    got = samples[[0, 255, 256, 257, 511, 512, 699]]
+    assert_allclose(last, scipy.linalg.expm(dense * t[-1]) @ z0, rtol=1e-10, atol=1e-13)
     assert_allclose(got, want, rtol=1e-10, atol=1e-13)
 
 
