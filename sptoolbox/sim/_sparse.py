@@ -26,7 +26,8 @@ from one real sparse LU of ``W``:
   state at its end and must meet the bound to the end of the record, or ``ComputationError`` is raised.
 
 Accuracy is checked per run: residuals for ``Pi``, the defect bound for the transient, and a refusal near
-resonance, where the two parts cancel by more than 1e3 (each is accurate relative to its own size only). At 10,000 states, 100 inputs and 200 sinusoids this takes seconds and tens of MB.
+resonance, where the two parts cancel by more than 1e3 (each is accurate relative to its own size only). At
+10,000 states, 100 inputs and 200 sinusoids this takes about 2.5 s and a few hundred MB.
 """
 
 from __future__ import annotations
