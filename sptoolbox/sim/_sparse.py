@@ -56,8 +56,8 @@ _ARNOLDI_CHECK = 4
 _ARNOLDI_TOL = 1e-13
 # Relative residual of a steady-state column accepted in the final check.
 _RESIDUAL_TOL = 1e-9  # as the dense path's Sylvester solve (relative to the input column)
-# Krylov space sizes tried for the transient, and the agreement between nested sizes accepted (relative to the
-# measured signal's size).
+# The transient's Krylov space grows by _KRYLOV_STEP vectors up to _KRYLOV_MAX, until its error bound is below
+# _KRYLOV_TOL of the measured signal's size.
 _KRYLOV_STEP, _KRYLOV_MAX = 16, 192
 _KRYLOV_TOL = 1e-11
 # Samples per expm_multiply call in the boundary layer (bounds memory at this many n-vectors), and the largest
@@ -66,7 +66,6 @@ _EXPM_CHUNK = 256
 _EXPM_BUDGET = 2e5
 # Largest cancellation between the steady-state and transient parts of y accepted (near resonance).
 _CANCELLATION_MAX = 1e3
-
 
 # Condition number of W + sigma I above which the LU is treated as singular (a marginal mode at 0).
 _SINGULAR_COND = 1e12
