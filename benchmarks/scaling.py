@@ -22,12 +22,13 @@ there; the certificate is the toolbox's: dense cost up to ``COST_LIMIT`` states,
 
 Each point runs in a fresh Python process (``--point``), so that its ``rss_peak_mb`` (``getrusage`` ``ru_maxrss``
 after the timed runs: imports, build and every run, SuperLU and LAPACK workspace included) belongs to that point
-alone; ``rss_start_mb`` is the same figure right after the imports. Times are medians of up to ``--repeats`` runs
-(default 3) with ``OPENBLAS_NUM_THREADS=1`` (the script re-executes itself with it set); a point stops repeating
-when one more run would take it past ``--budget-s`` seconds, and its ``repeats`` says how many ran. ``peak_mb`` is
-the tracemalloc peak of one extra learn run (as in ``sptoolbox bench``; numpy buffers only). Growth exponents are
-least-squares slopes of log(metric) on log(agents) (or log(clusters)), per phase, over every 20-cluster point and
-over the points from 1,000 agents on.
+alone; ``rss_start_mb`` is the same figure right after the imports, ``rss_growth_mb`` the difference. Times are
+medians of up to ``--repeats`` runs (default 3) with ``OPENBLAS_NUM_THREADS=1`` (the script re-executes itself with
+it set); a point stops repeating when one more run would take it past ``--budget-s`` seconds, and its ``repeats``
+says how many ran. ``peak_mb`` is the tracemalloc peak of one extra learn run (as in ``sptoolbox bench``; numpy
+buffers only). Growth exponents are least-squares slopes of log(metric) on log(agents) (or log(clusters)), per
+phase, over every 20-cluster point, over the points from 1,000 agents on, and over those above ``DENSE_LIMIT``
+states (no dense ``n x n`` work in any phase); ``--refit FILE.json`` recomputes them from a saved study.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ __all__ = [
     "plan",
     "reduced_problem",
     "run_point",
+    "refit",
     "run_study",
     "sizes_for",
     "unknowns",
@@ -75,7 +77,8 @@ QUICK_FULL = (25,)
 MAIN_CLUSTERS = 20
 TAIL_AGENTS = 1000  # the second exponent fit uses the points from this many agents on
 DEFAULT_BUDGET_S = 300.0
-PHASES = ("simulate_s", "learn_s", "certify_s", "total_s", "peak_mb", "rss_peak_mb", "simulate_us_per_sample",
+PHASES = ("simulate_s", "learn_s", "certify_s", "total_s", "peak_mb", "rss_peak_mb", "rss_growth_mb",
+          "simulate_us_per_sample",
           "learn_us_per_sample", "sim_closed_loop_nnz", "sim_lu_nnz", "cert_closed_loop_nnz")
 RSS_METHOD = ("getrusage(RUSAGE_SELF).ru_maxrss of the point's own fresh process after its timed runs (imports, "
               "build and every run; SuperLU / LAPACK workspace included), 10^6 bytes")
@@ -258,9 +261,16 @@ def run_point(design: str, n_agents: int, n_clusters: int, repeats: int, budget_
     point.update(_structure(design, n_agents, n_clusters, point.pop("_K")))
     for ph in ("simulate", "learn"):  # the sample count varies (rank condition): also per learning interval
         point[f"{ph}_us_per_sample"] = 1e6 * point[f"{ph}_s"] / point["samples"]
+    point["rss_growth_mb"] = _rss_growth(point)
     point["load_avg_1min"] = [round(load_start, 2), round(os.getloadavg()[0], 2)]
     point["notes"] = list(problem.notes)
     return point
+
+
+def _rss_growth(point: dict[str, Any]) -> float | None:
+    """Peak RSS above the imports' (the point's own memory), or ``None`` when either is unknown."""
+    peak, start = point.get("rss_peak_mb"), point.get("rss_start_mb")
+    return None if peak is None or start is None else peak - start
 
 
 def _point_in_subprocess(design: str, n_agents: int, n_clusters: int, repeats: int, budget_s: float) -> dict[str, Any]:
@@ -330,17 +340,35 @@ def _fit(points: list[dict[str, Any]], key: str) -> dict[str, float | None]:
 
 
 def _exponents(name: str, points: list[dict[str, Any]]) -> dict[str, Any]:
-    """Per-phase slopes: ``all`` (20-cluster points for an agents sweep), and ``tail`` (from TAIL_AGENTS agents)."""
+    """Per-phase slopes over nested ranges of an agents sweep (20-cluster points only: the 25-agent point has 5).
+
+    ``all``: every such point; ``from_1000``: from :data:`TAIL_AGENTS` agents on; ``sparse_only``: above
+    ``DENSE_LIMIT`` states, where no phase forms a dense ``n x n`` matrix (below it the behaviour-gain check and
+    the poles use dense eigenvalues, and the cost a dense Lyapunov solve up to ``COST_LIMIT``). A range is left out
+    when it has fewer than two points or is the same as the one before. A clusters sweep has ``all`` only.
+    """
+    from sptoolbox.models import DENSE_LIMIT
+
     key = "clusters" if name.endswith("_clusters") else "agents"
     if key == "agents" and points[0]["design"] != "full":
-        points = [p for p in points if p["clusters"] == MAIN_CLUSTERS]  # the 25-agent point has 5 clusters
+        points = [p for p in points if p["clusters"] == MAIN_CLUSTERS]
+    ranges = {"all": points}
+    if key == "agents":
+        ranges["from_1000"] = [p for p in points if p["agents"] >= TAIL_AGENTS]
+        ranges["sparse_only"] = [p for p in points if p["agents"] > DENSE_LIMIT]
     out: dict[str, Any] = {}
-    if len(points) >= 2:
-        out["all"] = {"range": [points[0][key], points[-1][key]], **_fit(points, key)}
-    tail = [p for p in points if key == "agents" and p["agents"] >= TAIL_AGENTS]
-    if len(tail) >= 2 and len(tail) < len(points):
-        out["tail"] = {"range": [tail[0][key], tail[-1][key]], **_fit(tail, key)}
+    previous: list[dict[str, Any]] | None = None
+    for label, pts in ranges.items():
+        if len(pts) >= 2 and pts != previous:
+            out[label] = {"range": [pts[0][key], pts[-1][key]], "points": len(pts), **_fit(pts, key)}
+        previous = pts
     return out
+
+
+def refit(study: dict[str, Any]) -> dict[str, Any]:
+    """``study`` with its exponents recomputed from its points (e.g. a saved JSON after a change of ranges)."""
+    sweeps = {name: [{**p, "rss_growth_mb": _rss_growth(p)} for p in pts] for name, pts in study["sweeps"].items()}
+    return {**study, "sweeps": sweeps, "exponents": {name: _exponents(name, pts) for name, pts in sweeps.items()}}
 
 
 def run_study(
@@ -371,7 +399,7 @@ def run_study(
             point = _point_in_subprocess(design, n, r, repeats, budget_s)
         else:
             point = run_point(design, n, r, repeats, budget_s)
-            point["rss_peak_mb"] = point["rss_start_mb"] = None
+            point["rss_peak_mb"] = point["rss_start_mb"] = point["rss_growth_mb"] = None
         results.setdefault(sweep, []).append(point)
         if progress:
             rss = "-" if point["rss_peak_mb"] is None else f"{point['rss_peak_mb']:.4g}"
@@ -401,9 +429,9 @@ def _table(study: dict[str, Any]) -> str:
                          f"{_g(p['total_s'])} | {_g(p['peak_mb'])} | {_g(p['rss_peak_mb'])} | {p['rel_error']:.2e} |")
     lines += ["", "| sweep | range | " + " | ".join(PHASES) + " |", "|---|---|" + "---:|" * len(PHASES)]
     for name, fits in study["exponents"].items():
-        for fit in fits.values():
+        for label, fit in fits.items():
             lo, hi = fit["range"]
-            lines.append(f"| {name} | {lo}..{hi} | " + " | ".join("-" if fit[k] is None else f"{fit[k]:.2f}"
+            lines.append(f"| {name} | {label} {lo}..{hi} | " + " | ".join("-" if fit[k] is None else f"{fit[k]:.2f}"
                                                                for k in PHASES) + " |")
     return "\n".join(lines)
 
@@ -424,6 +452,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweeps", help="comma-separated sweep names to run (default: all)")
     parser.add_argument("--point", nargs=3, metavar=("DESIGN", "AGENTS", "CLUSTERS"),
                         help="measure one point in this process and print its JSON")
+    parser.add_argument("--refit", type=Path, metavar="FILE.json",
+                        help="print the tables of a saved study with its exponents recomputed (runs nothing)")
     parser.add_argument("--out", type=Path, help="write the JSON results here (refused if it exists)")
     args = parser.parse_args(argv)
     if args.repeats < 1:
@@ -438,6 +468,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.out is not None and args.out.exists():
         parser.error(f"{args.out} exists; remove it first")
+    if args.refit is not None:
+        study = refit(json.loads(args.refit.read_text(encoding="utf-8")))
+        print(_table(study))
+        if args.out is not None:
+            from sptoolbox.models._files import atomic_write_text
+
+            atomic_write_text(args.out, json.dumps(study, indent=1) + "\n", overwrite=False)
+        return 0
     sweeps = None if args.sweeps is None else [s.strip() for s in args.sweeps.split(",") if s.strip()]
     study = run_study(quick=args.quick, repeats=args.repeats, budget_s=args.budget_s, sweeps=sweeps,
                       progress=lambda m: print(m, file=sys.stderr, flush=True))
