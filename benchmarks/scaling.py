@@ -20,8 +20,9 @@ there; the certificate is the toolbox's: dense cost up to ``COST_LIMIT`` states,
 - the full-state design (``FullStateADP`` on every agent's state and input, ``n(n+1)/2 + n^2`` unknowns) at 25
   and 50 agents in clusters of 5; 100 agents (15,050 unknowns) is not run, see docs/benchmarks.md.
 
-Each point runs in a fresh Python process (``--point``), so that its ``rss_peak_mb`` (``getrusage`` ``ru_maxrss``
-after the timed runs: imports, build and every run, SuperLU and LAPACK workspace included) belongs to that point
+Each point runs in a fresh Python process (``--point``), so that its ``rss_peak_mb`` (Linux ``VmHWM``: the peak
+resident set of that process image, read after the timed runs: imports, build and every run, SuperLU and LAPACK
+workspace included; not ``ru_maxrss``, which a child inherits from the parent it was forked from) belongs to that point
 alone; ``rss_start_mb`` is the same figure right after the imports, ``rss_growth_mb`` the difference. Times are
 medians of up to ``--repeats`` runs (default 3) with ``OPENBLAS_NUM_THREADS=1`` (the script re-executes itself with
 it set); a point stops repeating when one more run would take it past ``--budget-s`` seconds, and its ``repeats``
@@ -80,8 +81,26 @@ DEFAULT_BUDGET_S = 300.0
 PHASES = ("simulate_s", "learn_s", "certify_s", "total_s", "peak_mb", "rss_peak_mb", "rss_growth_mb",
           "simulate_us_per_sample",
           "learn_us_per_sample", "sim_closed_loop_nnz", "sim_lu_nnz", "cert_closed_loop_nnz")
-RSS_METHOD = ("getrusage(RUSAGE_SELF).ru_maxrss of the point's own fresh process after its timed runs (imports, "
-              "build and every run; SuperLU / LAPACK workspace included), 10^6 bytes")
+RSS_METHOD = ("peak resident set (Linux VmHWM of /proc/self/status; getrusage ru_maxrss elsewhere) of the point's own "
+              "fresh process after its timed runs (imports, build and every run; SuperLU / LAPACK workspace included), "
+              "10^6 bytes")
+
+
+def _own_rss_peak_mb() -> float | None:
+    """Peak resident set of this process image in 10^6 bytes: Linux ``VmHWM`` (since its ``exec``), else ru_maxrss.
+
+    ``ru_maxrss`` is not per point in a child process: on Linux it keeps the high-water mark of the image the child
+    was forked from (measured: a child of a 485 MB parent reports 485 MB, its ``VmHWM`` 14 MB), so it only bounds
+    the point's own peak from below by the parent's size.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024 / 1e6
+    except (OSError, ValueError, IndexError):
+        pass
+    return _rss_peak_mb()
 
 
 def central_agent_limit() -> int:
@@ -207,7 +226,7 @@ def measure(problem: Problem, repeats: int, budget_s: float = math.inf) -> dict[
         for key, value in zip(runs, (ts, tl, tc, ts + tl + tc), strict=True):
             runs[key].append(value)
         spent += ts + tl + tc
-    rss = _rss_peak_mb()
+    rss = _own_rss_peak_mb()
     out: dict[str, Any] = {k: statistics.median(v) for k, v in runs.items()}
     out.update(runs_s=runs, repeats=len(runs["total_s"]), rss_peak_mb=rss, peak_mb=_learn_peak_mb(problem.learn, data),
                rel_error=_rel_error(fitted.K_, problem.reference_K), samples=int(fitted.n_samples_),
@@ -250,7 +269,7 @@ def _structure(design: str, n_agents: int, n_clusters: int, K: np.ndarray) -> di
 
 def run_point(design: str, n_agents: int, n_clusters: int, repeats: int, budget_s: float = math.inf) -> dict[str, Any]:
     """Build and measure one point in this process (``rss_*`` are this process's: use a fresh one per point)."""
-    rss_start = _rss_peak_mb()
+    rss_start = _own_rss_peak_mb()
     load_start = os.getloadavg()[0]
     t0 = time.perf_counter()
     problem = full_problem(n_agents, n_clusters) if design == "full" else reduced_problem(design, n_agents, n_clusters)
@@ -261,6 +280,7 @@ def run_point(design: str, n_agents: int, n_clusters: int, repeats: int, budget_
     point.update(_structure(design, n_agents, n_clusters, point.pop("_K")))
     for ph in ("simulate", "learn"):  # the sample count varies (rank condition): also per learning interval
         point[f"{ph}_us_per_sample"] = 1e6 * point[f"{ph}_s"] / point["samples"]
+    point["ru_maxrss_mb"] = _rss_peak_mb()  # includes the parent's size at the fork (see _own_rss_peak_mb)
     point["rss_growth_mb"] = _rss_growth(point)
     point["load_avg_1min"] = [round(load_start, 2), round(os.getloadavg()[0], 2)]
     point["notes"] = list(problem.notes)
@@ -399,7 +419,7 @@ def run_study(
             point = _point_in_subprocess(design, n, r, repeats, budget_s)
         else:
             point = run_point(design, n, r, repeats, budget_s)
-            point["rss_peak_mb"] = point["rss_start_mb"] = point["rss_growth_mb"] = None
+            point["rss_peak_mb"] = point["rss_start_mb"] = point["rss_growth_mb"] = point["ru_maxrss_mb"] = None
         results.setdefault(sweep, []).append(point)
         if progress:
             rss = "-" if point["rss_peak_mb"] is None else f"{point['rss_peak_mb']:.4g}"

@@ -106,8 +106,14 @@ def test_exponents_fit_the_main_clusters_and_the_tail() -> None:
     assert list(clusters) == ["all"] and clusters["all"]["range"] == [5, 40]
 
 
-def test_a_point_in_its_own_process_reports_its_memory() -> None:
+def test_a_point_in_its_own_process_reports_its_own_memory() -> None:
+    import sys
+
+    ballast = np.ones(40_000_000)  # 320 MB in this (the parent) process: a forked child's ru_maxrss inherits it
     point = scaling._point_in_subprocess("decentral", 25, 5, 1, 60.0)
+    assert ballast.sum() == 40_000_000
     assert (point["agents"], point["clusters"], point["repeats"], point["unknowns"]) == (25, 5, 1, 2)
     assert point["stable"] is True and point["rel_error"] < 0.05
-    assert 0 < point["rss_start_mb"] <= point["rss_peak_mb"] < 4000
+    assert 0 < point["rss_start_mb"] <= point["rss_peak_mb"] <= point["ru_maxrss_mb"]
+    if sys.platform.startswith("linux"):  # VmHWM: the child's own peak, far below the 320 MB it was forked from
+        assert point["rss_peak_mb"] < 300 <= point["ru_maxrss_mb"]
