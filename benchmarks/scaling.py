@@ -1,6 +1,6 @@
 """Scaling study (issue 8): time and memory of the network designs vs agents and vs clusters.
 
-Run from the checkout root (not a bench case; it takes about half an hour)::
+Run from the checkout root (not a bench case; it takes about 22 minutes on 2 cores)::
 
     python -m benchmarks.scaling [--quick] [--repeats N] [--budget-s S] [--sweeps A,B] [--out FILE.json]
 
@@ -77,7 +77,7 @@ QUICK_CLUSTERS = (5, 10)
 QUICK_FULL = (25,)
 MAIN_CLUSTERS = 20
 TAIL_AGENTS = 1000  # the second exponent fit uses the points from this many agents on
-DEFAULT_BUDGET_S = 300.0
+DEFAULT_BUDGET_S = 400.0
 PHASES = ("simulate_s", "learn_s", "certify_s", "total_s", "peak_mb", "rss_peak_mb", "rss_growth_mb",
           "simulate_us_per_sample",
           "learn_us_per_sample", "sim_closed_loop_nnz", "sim_lu_nnz", "cert_closed_loop_nnz")
@@ -307,7 +307,10 @@ def _point_in_subprocess(design: str, n_agents: int, n_clusters: int, repeats: i
     if proc.returncode != 0:
         tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise RuntimeError(f"point {design} {n_agents}/{n_clusters} failed (exit {proc.returncode}): {tail}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    point = json.loads(proc.stdout.strip().splitlines()[-1])
+    # The warnings the point raised (ill-conditioned data, excitation...), once each, so that they are not lost.
+    point["warnings"] = list(dict.fromkeys(line.strip() for line in proc.stderr.splitlines() if "Warning" in line))
+    return point
 
 
 def plan(quick: bool = False) -> list[tuple[str, str, int, int]]:
