@@ -104,7 +104,9 @@ def _initial_gains(plant: NetworkPlant, learner: NetworkLearner) -> np.ndarray:
             K0 = np.zeros_like(K0) + np.kron(np.eye(net.n_clusters), np.ones((s, s))) * K0  # its diagonal blocks
         # Through the network's own closed loop: dense eigenvalues for small networks, the rightmost few by
         # ARPACK on the sparse loop for large ones; the tolerance is judge_network's.
-        lam = closed_loop_eigenvalues(net, K0)
+        # From 1,000 states only the rightmost few are computed (dense: 0.6 s at 1,000 states, 3.4 s at 2,000;
+        # the certified sparse path: 0.03 s and 0.1 s for a symmetric loop).
+        lam = closed_loop_eigenvalues(net, K0, k=net.n_slow + 2 if net.n_states >= 1000 else None)
         margin = float(np.max(lam.real))
         stable = margin < -HURWITZ_RTOL * max(1.0, float(np.max(np.abs(lam))))
     if not stable:

@@ -212,14 +212,25 @@ def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarr
 
 
 _COST_METHODS = ("auto", "dense", "lowrank")
+_LOWRANK_BLOCK_MIN_STATES = 1000
 
 
-def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> str:
-    """``"dense"`` or ``"lowrank"`` for a cost on ``network`` (``auto``: dense up to COST_LIMIT states)."""
+def _cost_method(
+    network: ClusteredNetwork, method: str, what: str, S0: Any, *, block_diagonal_gain: bool = False
+) -> str:
+    """``"dense"`` or ``"lowrank"`` for a cost on ``network``.
+
+    ``auto``: dense up to ``COST_LIMIT`` states; a block-diagonal gain goes low-rank from
+    :data:`_LOWRANK_BLOCK_MIN_STATES` states on (measured, decentral, 20 clusters: 0.11 s vs 0.35 s at 1,000 agents,
+    0.43 s vs 2.3 s at 2,000, the same cost to 1e-10; a gain coupling the clusters is faster dense up to
+    ``COST_LIMIT``: 2.3 s vs 3.7 s at 2,000).
+    """
     if method not in _COST_METHODS:
         raise ModelError(f"unknown method {method!r}; expected one of {', '.join(map(repr, _COST_METHODS))}")
     if method == "auto":
         method = "dense" if network.n_states <= COST_LIMIT else "lowrank"
+        if block_diagonal_gain and network.n_states >= _LOWRANK_BLOCK_MIN_STATES and S0 is None:
+            method = "lowrank"
     if method == "dense" and network.n_states > COST_LIMIT:
         raise ModelError(
             f"{what} with method='dense' needs a dense Lyapunov equation on {network.n_states} states; refused above "
@@ -231,6 +242,15 @@ def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> 
             f"{network.n_states}); give x0, or use method='dense' (up to COST_LIMIT = {COST_LIMIT} states)"
         )
     return method
+
+
+def _couples_clusters(network: ClusteredNetwork, K_: np.ndarray) -> bool:
+    """Whether the reduced gain ``K_`` (r s x r s) has a nonzero outside its s x s diagonal blocks."""
+    s = network.state_dim
+    off = np.array(K_, dtype=float, copy=True)
+    for a in range(network.n_clusters):
+        off[a * s : (a + 1) * s, a * s : (a + 1) * s] = 0.0
+    return bool(np.any(off != 0))
 
 
 def _psd_sqrt(W: np.ndarray) -> np.ndarray:
@@ -256,12 +276,8 @@ def _lowrank_cost(
         return None, lam
     T = network.T
     system = network.sparse_system(cluster_inputs=True)
-    s = network.state_dim
-    coupling = K_.copy()
-    for a in range(network.n_clusters):
-        coupling[a * s : (a + 1) * s, a * s : (a + 1) * s] = 0.0
     Acl: Any
-    if np.any(coupling != 0):
+    if _couples_clusters(network, K_):
         # A gain coupling the clusters adds a dense block per pair of clusters (n^2 nonzeros for a full K): keep it
         # as the rank-r s term and solve by Woodbury on A's own LU. Measured at 3,000 agents / 20 clusters: 1.9 s
         # against 78 s on the formed loop. A block-diagonal gain only fills blocks that A's LU fills anyway
@@ -672,8 +688,8 @@ def reduced_gain_cost(
         ``A - B M K T`` sorted by decreasing real part (the rightmost ``r s + 2`` with ``lowrank``).
     """
     rs = network.n_slow
-    use = _cost_method(network, method, "reduced_gain_cost", S0)
     K_ = _reduced_gain(network, K)
+    use = _cost_method(network, method, "reduced_gain_cost", S0, block_diagonal_gain=not _couples_clusters(network, K_))
     Q_ = weight_matrix(Q, rs, "Q", definite=False)
     R_ = weight_matrix(R, rs, "R", definite=True)
     if use == "lowrank":
@@ -718,7 +734,7 @@ def decentral_gain_cost(
     DecentralCost
     """
     r, s = network.n_clusters, network.state_dim
-    use = _cost_method(network, method, "decentral_gain_cost", S0)
+    use = _cost_method(network, method, "decentral_gain_cost", S0, block_diagonal_gain=True)
     Ks = _cluster_gains(network, K_cluster)
     Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
     Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)

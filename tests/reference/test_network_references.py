@@ -317,3 +317,16 @@ def test_certified_poles_are_the_k_rightmost_with_multiplicity():
     fast = _symmetric_rightmost(net, K, k_all)
     if fast is not None:
         assert_allclose(np.sort(fast.real)[::-1], dense[:k_all], rtol=0, atol=1e-8)
+
+
+def test_auto_cost_method_depends_on_the_gain_structure():
+    # From 1,000 states a block-diagonal gain's cost is low-rank (faster there), a gain coupling the clusters
+    # stays dense up to COST_LIMIT; the poles returned show which ran (all n s, or the r s + 2 rightmost).
+    net = ClusteredNetwork.random([100] * 10, seed=3)
+    x0 = np.random.default_rng(4).standard_normal(net.n_states)
+    dec = decentral_gain_cost(net, [2.0] * 10, 10.0, 1.0, x0=x0)
+    assert dec.poles.shape == (net.n_slow + 2,)
+    assert dec.J == pytest.approx(decentral_gain_cost(net, [2.0] * 10, 10.0, 1.0, x0=x0, method="dense").J, rel=1e-9)
+    K = 2.0 * np.eye(10) + 0.1
+    _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
+    assert poles.shape == (net.n_states,)
