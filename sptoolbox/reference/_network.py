@@ -7,8 +7,8 @@
 - The cost on the full network of a reduced gain ``u = -M K T x`` (centralized or block-diagonal), and the
   closed-loop eigenvalues.
 
-Costs are a dense Lyapunov solve on n s states up to :data:`COST_LIMIT` states and a low-rank ADI solve on the
-sparse closed loop above (:mod:`sptoolbox.reference._lowrank`).
+Costs are a dense Lyapunov solve on n s states below 1,000 states and a low-rank ADI solve on the sparse closed
+loop from there (:mod:`sptoolbox.reference._lowrank`); the dense solve is refused above :data:`COST_LIMIT`.
 """
 
 from __future__ import annotations
@@ -42,8 +42,9 @@ __all__ = [
     "decentral_gain_cost",
 ]
 
-#: Largest number of network states n s for which costs are a dense O((n s)^3) Lyapunov solve (``method="auto"``;
-#: above, low-rank ADI). Measured on a shared, loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
+#: Largest number of network states n s for which costs may be a dense O((n s)^3) Lyapunov solve
+#: (``method="dense"``; ``method="auto"`` is low-rank ADI from 1,000 states already). Measured on a shared,
+#: loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
 COST_LIMIT = 2000
 
 # Below this many states the aggregate model comes from decompose() (the SP form itself); above, from a sparse
@@ -212,25 +213,23 @@ def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarr
 
 
 _COST_METHODS = ("auto", "dense", "lowrank")
-_LOWRANK_BLOCK_MIN_STATES = 1000
+_LOWRANK_MIN_STATES = 1000
 
 
-def _cost_method(
-    network: ClusteredNetwork, method: str, what: str, S0: Any, *, block_diagonal_gain: bool = False
-) -> str:
+def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> str:
     """``"dense"`` or ``"lowrank"`` for a cost on ``network``.
 
-    ``auto``: dense up to ``COST_LIMIT`` states; a block-diagonal gain goes low-rank from
-    :data:`_LOWRANK_BLOCK_MIN_STATES` states on (measured, decentral, 20 clusters: 0.11 s vs 0.35 s at 1,000 agents,
-    0.43 s vs 2.3 s at 2,000, the same cost to 1e-10; a gain coupling the clusters is faster dense up to
-    ``COST_LIMIT``: 2.3 s vs 3.7 s at 2,000).
+    ``auto``: dense below :data:`_LOWRANK_MIN_STATES` states, low-rank from there (with ``x0`` or the default
+    ``S0``). Measured on the 20-cluster benchmark family with the same costs to 1e-13: a decentralized gain 0.35 s
+    dense vs 0.11 s low-rank at 1,000 agents and 2.3 s vs 0.43 s at 2,000; a learned centralized gain (not exactly
+    symmetric) 1.5 s vs 0.46 s and 9.2 s vs 1.2 s.
     """
     if method not in _COST_METHODS:
         raise ModelError(f"unknown method {method!r}; expected one of {', '.join(map(repr, _COST_METHODS))}")
     if method == "auto":
-        method = "dense" if network.n_states <= COST_LIMIT else "lowrank"
-        if block_diagonal_gain and network.n_states >= _LOWRANK_BLOCK_MIN_STATES and S0 is None:
-            method = "lowrank"
+        method = "lowrank" if network.n_states >= _LOWRANK_MIN_STATES else "dense"
+        if method == "lowrank" and S0 is not None and network.n_states <= COST_LIMIT:
+            method = "dense"  # a dense S0 needs the dense solve, which is still allowed here
     if method == "dense" and network.n_states > COST_LIMIT:
         raise ModelError(
             f"{what} with method='dense' needs a dense Lyapunov equation on {network.n_states} states; refused above "
@@ -663,7 +662,8 @@ def reduced_gain_cost(
 
     ``J = int y' Q y + u_tilde' R u_tilde dt`` with ``y = T x``, ``u_tilde = -K y``:
     ``J = x0' X x0`` where ``Acl' X + X Acl + T'(Q + K'RK)T = 0``, ``Acl = A - B M K T``; without ``x0`` the
-    expectation over ``x0 ~ N(0, S0)`` (default ``S0 = I``), ``trace(S0 X)``. Refused above ``COST_LIMIT`` states.
+    expectation over ``x0 ~ N(0, S0)`` (default ``S0 = I``), ``trace(S0 X)``. A dense ``S0`` is refused above
+    ``COST_LIMIT`` states.
 
     Parameters
     ----------
@@ -677,9 +677,9 @@ def reduced_gain_cost(
     method : {"auto", "dense", "lowrank"}, default "auto"
         ``dense``: one dense Lyapunov solve (eigendecomposition or Schur), up to ``COST_LIMIT`` states.
         ``lowrank``: low-rank ADI on the sparse closed loop (:mod:`sptoolbox.reference._lowrank`; relative residual
-        1e-13), with ``x0`` or the default ``S0 = I`` only, and the poles the ``r s + 2`` rightmost (ARPACK); the
-        gain must keep the sparse closed loop below ``SPARSE_NNZ_LIMIT`` nonzeros. ``auto``: dense up to
-        ``COST_LIMIT`` states, low-rank above.
+        1e-13), with ``x0`` or the default ``S0 = I`` only, and the poles the ``r s + 2`` rightmost (certified
+        shift-invert Lanczos or ARPACK); a gain coupling the clusters is solved by Woodbury on the sparse ``A``.
+        ``auto``: dense below 1,000 states, low-rank from there (dense up to ``COST_LIMIT`` for a dense ``S0``).
 
     Returns
     -------
@@ -689,7 +689,7 @@ def reduced_gain_cost(
     """
     rs = network.n_slow
     K_ = _reduced_gain(network, K)
-    use = _cost_method(network, method, "reduced_gain_cost", S0, block_diagonal_gain=not _couples_clusters(network, K_))
+    use = _cost_method(network, method, "reduced_gain_cost", S0)
     Q_ = weight_matrix(Q, rs, "Q", definite=False)
     R_ = weight_matrix(R, rs, "R", definite=True)
     if use == "lowrank":
@@ -726,15 +726,15 @@ def decentral_gain_cost(
     x0 : array_like of shape (n s,), optional
     S0 : array_like of shape (n s, n s), optional
     method : {"auto", "dense", "lowrank"}, default "auto"
-        As in :func:`reduced_gain_cost`; ``lowrank`` (the default above ``COST_LIMIT`` states) reports the
-        ``r s + 2`` rightmost poles.
+        As in :func:`reduced_gain_cost`; ``lowrank`` (the default from 1,000 states) reports the ``r s + 2``
+        rightmost poles.
 
     Returns
     -------
     DecentralCost
     """
     r, s = network.n_clusters, network.state_dim
-    use = _cost_method(network, method, "decentral_gain_cost", S0, block_diagonal_gain=True)
+    use = _cost_method(network, method, "decentral_gain_cost", S0)
     Ks = _cluster_gains(network, K_cluster)
     Qc = _cluster_weights(network, Q_cluster, "Q_cluster", definite=False)
     Rc = _cluster_weights(network, R_cluster, "R_cluster", definite=True)

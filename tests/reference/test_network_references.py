@@ -261,14 +261,14 @@ def test_lowrank_cost_of_an_unstable_gain_is_inf():
     assert dc.J == np.inf and not dc.stable and dc.poles[0].real > 0
 
 
-def test_auto_switches_to_lowrank_above_cost_limit(monkeypatch):
+def test_auto_switches_to_lowrank_above_its_threshold(monkeypatch):
     import sptoolbox.reference._network as network_module
 
     net = ClusteredNetwork.random([10, 12, 8], seed=7)
     K = central_reference(net, 10.0, 1.0).K
     x0 = np.random.default_rng(3).standard_normal(net.n_states)
     want = direct_cost(net, K, 10.0 * np.eye(3), np.eye(3), x0)
-    monkeypatch.setattr(network_module, "COST_LIMIT", 20)  # 30 states: above
+    monkeypatch.setattr(network_module, "_LOWRANK_MIN_STATES", 20)  # 30 states: above
     _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
     assert poles.shape == (net.n_slow + 2,)  # ARPACK's rightmost: the low-rank path ran
     assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0) == pytest.approx(want, rel=1e-9)
@@ -319,14 +319,20 @@ def test_certified_poles_are_the_k_rightmost_with_multiplicity():
         assert_allclose(np.sort(fast.real)[::-1], dense[:k_all], rtol=0, atol=1e-8)
 
 
-def test_auto_cost_method_depends_on_the_gain_structure():
-    # From 1,000 states a block-diagonal gain's cost is low-rank (faster there), a gain coupling the clusters
-    # stays dense up to COST_LIMIT; the poles returned show which ran (all n s, or the r s + 2 rightmost).
+def test_auto_cost_method_is_lowrank_from_1000_states():
+    # From 1,000 states the low-rank cost is the faster one for block-diagonal and coupling gains alike; the poles
+    # returned show which ran (all n s, or the r s + 2 rightmost). A dense S0 still gets the dense solve there.
     net = ClusteredNetwork.random([100] * 10, seed=3)
     x0 = np.random.default_rng(4).standard_normal(net.n_states)
     dec = decentral_gain_cost(net, [2.0] * 10, 10.0, 1.0, x0=x0)
     assert dec.poles.shape == (net.n_slow + 2,)
     assert dec.J == pytest.approx(decentral_gain_cost(net, [2.0] * 10, 10.0, 1.0, x0=x0, method="dense").J, rel=1e-9)
     K = 2.0 * np.eye(10) + 0.1
-    _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
+    J, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
+    assert poles.shape == (net.n_slow + 2,)
+    assert J == pytest.approx(reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, method="dense"), rel=1e-9)
+    _, poles = reduced_gain_cost(net, K, 10.0, 1.0, S0=np.eye(net.n_states), return_poles=True)
     assert poles.shape == (net.n_states,)
+    small = ClusteredNetwork.random([30] * 4, seed=3)
+    _, poles = reduced_gain_cost(small, np.eye(4), 10.0, 1.0, return_poles=True)
+    assert poles.shape == (small.n_states,)
