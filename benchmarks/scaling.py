@@ -8,13 +8,13 @@ Every point is one network of the :mod:`benchmarks.large_networks` family (:func
 the same generator and weights, sized per point) run through the phases of the ``network1000_*`` and
 ``network10000_decentral`` bench cases, built by the same :func:`large_networks._problem` (so the simulation is
 :func:`sptoolbox.network_workflow.reduced_experiment_system`'s: dense below 256 states, the sparse path from
-there; the certificate is the toolbox's: dense cost up to ``COST_LIMIT`` states, low-rank ADI above). Sweeps:
+there; the certificate is the toolbox's: dense cost below 1,000 states, low-rank ADI from there). Sweeps:
 
 - decentralized vs agents: 25 (5 clusters), 100, 250, 500, 1000, 2000, 5000, 10000 agents with 20 clusters;
-- centralized reduced vs agents: 25 (5 clusters), 100 ... 2000, 3000, 4000 with 20 clusters. It stops at 4,000
-  because a full reduced gain ``K`` couples every agent to every cluster average: the sparse closed loop
-  ``A - B M K T`` of its certificate has ``n^2`` nonzeros, refused above ``SPARSE_NNZ_LIMIT`` (2e7), i.e. above
-  :func:`central_agent_limit` = 4,472 agents, whatever the number of clusters;
+- centralized reduced vs agents: 25 (5 clusters), 100 ... 2000, 3000, 4000 with 20 clusters. It stops at 4,000,
+  below :func:`central_agent_limit` = 4,472 agents: a full reduced gain ``K`` gives ``A - B M K T`` ``n^2``
+  nonzeros, which ``SparseLTISystem.closed_loop`` refuses above ``SPARSE_NNZ_LIMIT`` (2e7). The certificate now
+  keeps that term as a Woodbury correction and would go further; the sweep was not extended;
 - the issue's target point, decentralized, 10,000 agents in 100 clusters (the ``network10000_decentral`` case);
 - clusters 5, 10, 20, 30 at 1,000 agents, both reduced designs;
 - the full-state design (``FullStateADP`` on every agent's state and input, ``n(n+1)/2 + n^2`` unknowns) at 25
@@ -104,7 +104,7 @@ def _own_rss_peak_mb() -> float | None:
 
 
 def central_agent_limit() -> int:
-    """Most scalar agents whose centralized certificate the sparse closed loop allows, for any number of clusters.
+    """Most scalar agents whose full-gain closed loop ``SparseLTISystem.closed_loop`` forms, for any cluster count.
 
     A full ``r x r`` gain makes ``B M K`` dense (every agent's input uses every average) and ``T`` has one nonzero
     per agent, so ``A - B M K T`` has up to ``n^2`` nonzeros (the bound :meth:`SparseLTISystem.closed_loop`
