@@ -189,6 +189,7 @@ def _cluster_weights(network: ClusteredNetwork, value: Any, name: str, *, defini
 
 
 def _initial_state(network: ClusteredNetwork, x0: Any) -> np.ndarray:
+    """``x0`` as a vector of the network's ``n s`` states."""
     x0 = as_vector(x0, "x0")
     if x0.shape != (network.n_states,):
         raise DimensionError(f"Incompatible dimensions of x0; expected ({network.n_states},) but found {x0.shape}")
@@ -200,9 +201,7 @@ def _initial_covariance(network: ClusteredNetwork, x0: Any, S0: Any) -> np.ndarr
     if x0 is not None and S0 is not None:
         raise DimensionError("give x0 or S0, not both")
     if x0 is not None:
-        x0 = as_vector(x0, "x0")
-        if x0.shape != (ns,):
-            raise DimensionError(f"Incompatible dimensions of x0; expected ({ns},) but found {x0.shape}")
+        x0 = _initial_state(network, x0)
         return np.outer(x0, x0)
     if S0 is not None:
         S0 = as_matrix(S0, "S0")
