@@ -269,11 +269,9 @@ def _lowrank_cost(
     """
     from ._lowrank import SparseLowRank, lowrank_lyapunov
 
-    lam = closed_loop_eigenvalues(network, K_, k=network.n_slow + 2)
-    if not _hurwitz_poles(lam):
-        return None, lam
     T = network.T
     system = network.sparse_system(cluster_inputs=True)
+    k = network.n_slow + 2
     Acl: Any
     if _couples_clusters(network, K_):
         # A gain coupling the clusters adds a dense block per pair of clusters (n^2 nonzeros for a full K): keep it
@@ -282,9 +280,16 @@ def _lowrank_cost(
         # (10,000 agents / 100 clusters: 3.2 s formed against 14 s by Woodbury), so it is formed.
         Acl = SparseLowRank(system.A, system.B @ K_, np.asarray(T))
         b = Acl.norm1_bound()
+        lam = closed_loop_eigenvalues(network, K_, k=k)
     else:
         Acl = system.closed_loop(K_, T)
         b = float(np.abs(Acl).sum(axis=0).max())
+        # The formed loop serves the pole certificate too (closed_loop_eigenvalues would form it again).
+        certified = _certified_rightmost(Acl, k)
+        lam = closed_loop_eigenvalues(network, K_, k=k) if certified is None else certified
+        lam = lam[np.argsort(-lam.real, kind="stable")]
+    if not _hurwitz_poles(lam):
+        return None, lam
     spectrum = (-float(np.max(lam.real)), b)
     if x0 is not None:
         Y = np.zeros((T.shape[0], T.shape[0]))
@@ -528,17 +533,19 @@ def closed_loop_eigenvalues(network: ClusteredNetwork, K: Any, *, k: int | None 
 
 def _symmetric_rightmost(network: ClusteredNetwork, K: Any, k: int) -> np.ndarray | None:
     """The ``k`` rightmost eigenvalues of a symmetric, stable sparse closed loop, certified; ``None`` otherwise."""
-    from ..models._lti import SPARSE_NNZ_LIMIT
-    from ..models._sparse_linalg import negative_eigenvalue_count
-
     K_ = _reduced_gain(network, K)
     system = network.sparse_system(cluster_inputs=True)
     try:
         Acl = system.closed_loop(K_, network.T)
     except ModelError:  # too many nonzeros to form: the operator path
         return None
-    if Acl.nnz > SPARSE_NNZ_LIMIT:  # pragma: no cover - closed_loop refuses first
-        return None
+    return _certified_rightmost(Acl, k)
+
+
+def _certified_rightmost(Acl: Any, k: int) -> np.ndarray | None:
+    """:func:`_symmetric_rightmost` on an already formed sparse closed loop ``Acl``."""
+    from ..models._sparse_linalg import negative_eigenvalue_count
+
     size = float(abs(Acl).sum(axis=0).max())
     if size == 0.0 or abs(Acl - Acl.T).max() > 1e-14 * size:
         return None
