@@ -530,7 +530,8 @@ def _api_cases() -> list[tuple[str, Callable[[], Any], type[SptoolboxError], str
          r"interval must be a positive number of seconds; got 'long'"),
         ("learner-discard-negative", lambda: fit(discard=-1.0), DataError,
          r"discard must be a non-negative number of seconds; got -1\.0"),
-        ("learner-Q-shape", lambda: fit(Q=np.eye(3)), DimensionError, r"Q has shape \(3, 3\); expected \(2, 2\)"),
+        ("learner-Q-shape", lambda: fit(Q=np.eye(3)), DimensionError,
+         r"Incompatible dimensions of Q; expected \(2, 2\) but found \(3, 3\)"),
     ]
 
 

@@ -1,4 +1,5 @@
-"""Checks shared by the whole toolbox: the one Hurwitz test, the length of a state vector, a partition into clusters.
+"""Checks shared by the whole toolbox: the one Hurwitz test, the length of a state vector, a partition into clusters,
+the time stamps of a record.
 
 numpy only.
 
@@ -15,12 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from sptoolbox.errors import DimensionError, ModelError
+from sptoolbox.errors import DataError, DimensionError, ModelError
 
 __all__ = [
     "HURWITZ_RTOL",
     "check_length",
     "check_partition",
+    "check_time_grid",
     "format_agents",
     "hurwitz_margin",
     "is_hurwitz",
@@ -28,6 +30,9 @@ __all__ = [
 ]
 
 HURWITZ_RTOL = 1e-9
+# Relative spread of the sample spacing up to which a record counts as uniformly sampled: float time stamps
+# (t = k h, or a CSV of printed times) scatter far below it; one dropped sample gives a spread of 1.
+TIME_GRID_RTOL = 1e-6
 
 
 def hurwitz_margin(A: Any) -> float:
@@ -130,3 +135,50 @@ def check_partition(groups: Sequence[np.ndarray], *, unassigned: str = "are in n
     cluster_of[allidx] = owner
     cluster_of.setflags(write=False)
     return cluster_of
+
+
+def check_time_grid(t: np.ndarray, *, uniform: bool = False) -> float:
+    """Validate the time stamps of a record: 1-D, at least two, finite, strictly increasing.
+
+    Parameters
+    ----------
+    t : ndarray of shape (N,)
+        Time stamps in seconds.
+    uniform : bool
+        Also require a uniform grid (relative spread of the steps at most ``TIME_GRID_RTOL``); the error then
+        names the worst step, so a gap of dropped samples is found at once in the file.
+
+    Returns
+    -------
+    float
+        The mean sample spacing ``(t[-1] - t[0]) / (N - 1)``.
+
+    Raises
+    ------
+    DataError
+        One line naming the first offending sample.
+    """
+    if t.ndim != 1:
+        raise DataError(f"t must be 1-D of shape (n_samples,); got shape {t.shape}")
+    if t.shape[0] < 2:
+        raise DataError(f"a trajectory needs at least 2 time stamps; got {t.shape[0]}")
+    if not np.all(np.isfinite(t)):
+        raise DataError(f"t has a non-finite value at row {int(np.flatnonzero(~np.isfinite(t))[0])}")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise DataError(
+            f"t must be strictly increasing; t[{k + 1}] = {float(t[k + 1])!r} follows t[{k}] = {float(t[k])!r}"
+        )
+    spacing = float((t[-1] - t[0]) / (t.shape[0] - 1))
+    if uniform:
+        spread = float(np.max(np.abs(steps - spacing)) / spacing)
+        if spread > TIME_GRID_RTOL:
+            k = int(np.argmax(np.abs(steps - spacing)))
+            raise DataError(
+                f"time stamps are unevenly spaced: spacing ranges from {steps.min():.6g} to {steps.max():.6g} s "
+                f"(relative spread {spread:.2g} > {TIME_GRID_RTOL:g}; the worst step is {steps[k]:.6g} s from "
+                f"t[{k}] = {t[k]:.6g} to t[{k + 1}] = {t[k + 1]:.6g} s, e.g. dropped samples); resample to a "
+                "uniform grid"
+            )
+    return spacing

@@ -1,7 +1,7 @@
 """``sptoolbox reproduce``: rerun the paper's Section 7 and write the "paper vs sptoolbox" report.
 
 Registered by :func:`sptoolbox.cli.build_parser`; nothing heavy is imported until the command runs. The work is
-done by :mod:`sptoolbox.report._reproduce` (experiments through :mod:`sptoolbox.paper`).
+done by :mod:`sptoolbox.paper._reproduce` (experiments through :mod:`sptoolbox.paper`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def register(sub: Any) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from ..report._reproduce import check_output_dir, run_section_7, write_report
+    from ..paper._reproduce import check_output_dir, run_section_7, write_report
 
     check_output_dir(args.out, force=args.force)  # refuse before a minute of computing, not after
     # Progress only on a terminal: piped stderr keeps the one-line error contract.

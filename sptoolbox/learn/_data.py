@@ -9,12 +9,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sptoolbox._core._checks import TIME_GRID_RTOL, check_time_grid
 from sptoolbox.errors import DataError, RankError
 
 __all__ = ["DataMatrices", "build_data_matrices", "as_signal"]
 
 # Relative tolerance on the uniformity of the time stamps and on "interval is a multiple of the spacing".
-_TIME_RTOL = 1e-6
+_TIME_RTOL = TIME_GRID_RTOL  # float time stamps scatter below it
 # |signal| growing by more than this factor between the start and the end of the record means the behaviour
 # policy is destabilizing: the data would be dominated by one exponential mode and the quadrature by round-off.
 _GROWTH_LIMIT = 1e3
@@ -153,30 +154,6 @@ def _check_finite(arr: np.ndarray, name: str) -> None:
         raise DataError(
             f"{name} contains {int(bad.sum())} non-finite value(s) (NaN or inf), first in row {int(rows[0])}"
         )
-
-
-def _check_time(t: np.ndarray) -> float:
-    """Validate the time stamps and return the uniform sample spacing."""
-    if t.ndim != 1:
-        raise DataError(f"t must be a 1-D array of time stamps; got shape {t.shape}")
-    if t.size < 2:
-        raise DataError(f"t has {t.size} sample(s); at least 2 are needed")
-    _check_finite(t[:, None], "t")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.flatnonzero(dt <= 0)[0])
-        raise DataError(f"time stamps are not strictly increasing: t[{i + 1}] = {t[i + 1]:g} <= t[{i}] = {t[i]:g}")
-    spacing = (t[-1] - t[0]) / (t.size - 1)
-    spread = float(np.max(np.abs(dt - spacing)) / spacing)
-    if spread > _TIME_RTOL:
-        # Name the worst step: a gap of dropped samples is then found at once in the file.
-        k = int(np.argmax(np.abs(dt - spacing)))
-        raise DataError(
-            f"time stamps are unevenly spaced: spacing ranges from {dt.min():.6g} to {dt.max():.6g} s "
-            f"(relative spread {spread:.2g} > {_TIME_RTOL:g}; the worst step is {dt[k]:.6g} s from t[{k}] = "
-            f"{t[k]:.6g} to t[{k + 1}] = {t[k + 1]:.6g} s, e.g. dropped samples); resample to a uniform grid"
-        )
-    return float(spacing)
 
 
 def _check_growth(t: np.ndarray, y: np.ndarray, name: str) -> None:
@@ -405,7 +382,7 @@ def build_data_matrices(
     (100, 2, 'simpson', 2)
     """
     t_arr = np.asarray(t, dtype=float)
-    h = _check_time(t_arr)
+    h = check_time_grid(t_arr, uniform=True)
     n = t_arr.size
     ys = as_signal(y, signal_name, n)
     us = as_signal(u, "u", n)

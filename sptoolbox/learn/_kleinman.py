@@ -28,7 +28,8 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
-from sptoolbox.errors import ConvergenceError, DimensionError, RankError
+from sptoolbox._core._matrices import check_shape
+from sptoolbox.errors import ConvergenceError, RankError
 
 from ._data import DataMatrices
 
@@ -178,11 +179,9 @@ def _psd_tolerance(q_singular: bool, relative_residual: float) -> float:
 
 
 def _check_weights(Q: np.ndarray, R: np.ndarray, K0: np.ndarray, r: int, m: int) -> None:
+    why = f"a signal of {r} and an input of {m} column(s)"
     for name, mat, shape in (("Q", Q, (r, r)), ("R", R, (m, m)), ("K0", K0, (m, r))):
-        if mat.shape != shape:
-            raise DimensionError(
-                f"{name} has shape {mat.shape}; expected {shape} for a signal of {r} and an input of {m} column(s)"
-            )
+        check_shape(mat, shape, name, why)
 
 
 def kleinman_offpolicy(

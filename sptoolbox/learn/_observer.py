@@ -38,7 +38,7 @@ from typing import Any, ClassVar
 import numpy as np
 import scipy.linalg
 
-from sptoolbox._core._checks import hurwitz_margin, is_hurwitz
+from sptoolbox._core._checks import check_time_grid, hurwitz_margin, is_hurwitz
 from sptoolbox.errors import AssumptionError, ConvergenceError, DataError, DimensionError, ModelError
 
 from ._base import Estimator, Interval, Options
@@ -49,7 +49,6 @@ __all__ = ["NeuroAdaptiveObserver", "ObserverDesign", "kalman_observer_gain", "o
 # PBH rank test: [lambda I - A; C] is rank deficient when its smallest singular value is below this relative level.
 _PBH_RTOL = 1e-9
 # Relative tolerance on uniform sample spacing (as the data matrices).
-_TIME_RTOL = 1e-6
 # method="auto" uses Adams (no Jacobian) when the fastest observer pole times the sample spacing is below this.
 _ADAMS_LIMIT = 0.5
 
@@ -493,18 +492,14 @@ class NeuroAdaptiveObserver(Estimator):
         """
         start = time.perf_counter()
         t_arr = np.asarray(t, dtype=float)
-        if t_arr.ndim != 1 or t_arr.size < 2:
-            raise DataError(f"t must be a 1-D array of at least 2 time stamps; got shape {t_arr.shape}")
+        # The observer integrates on a uniform grid (resample first).
+        h = check_time_grid(t_arr, uniform=True)
         N = t_arr.size
         qs = as_signal(q, "q", N)
         us = as_signal(u, "u", N)
         d = self.validate(n_inputs=us.shape[1])
         if qs.shape[1] != d.n_outputs:
             raise DataError(f"q has {qs.shape[1]} column(s); C has {d.n_outputs} row(s) (one per measured output)")
-        _check_finite_time(t_arr)
-        h = (t_arr[-1] - t_arr[0]) / (N - 1)
-        if float(np.max(np.abs(np.diff(t_arr) - h))) > _TIME_RTOL * h:
-            raise DataError("time stamps are unevenly spaced; the observer needs a uniform grid (resample first)")
         n, m, k = d.n_states, us.shape[1], int(self.hidden_units)
         x0 = np.zeros(n) if self.x0_hat is None else np.asarray(self.x0_hat, dtype=float).ravel()
         if x0.shape != (n,) or not np.all(np.isfinite(x0)):
@@ -612,11 +607,3 @@ class NeuroAdaptiveObserver(Estimator):
         V = state[n + n * k :].reshape((k, n + m), order="F")
         output_error = np.linalg.norm(q - x_hat @ d.C.T, axis=1)
         return _Run(x_hat=x_hat, W=W, V=V, output_error=output_error, weight_norms=wn, chunks=chunks)
-
-
-def _check_finite_time(t: np.ndarray) -> None:
-    if not np.all(np.isfinite(t)):
-        raise DataError(f"t has a non-finite value at row {int(np.flatnonzero(~np.isfinite(t))[0])}")
-    if np.any(np.diff(t) <= 0):
-        k = int(np.flatnonzero(np.diff(t) <= 0)[0])
-        raise DataError(f"time stamps are not strictly increasing: t[{k + 1}] = {t[k + 1]:g} <= t[{k}] = {t[k]:g}")

@@ -1,7 +1,7 @@
 """Validation helpers shared by the model classes and the model-file reader.
 
-Messages follow python-control's ``_check_shape`` style: they name the matrix
-and give both the expected and the found shape.
+The matrix and weight checks are the toolbox's one copy in :mod:`sptoolbox._core._matrices` (the learners use
+them too), re-exported here; what only model files need (their top-level table, eps) is written here.
 """
 
 from __future__ import annotations
@@ -13,143 +13,13 @@ import numpy as np
 from .._core._checks import HURWITZ_RTOL as HURWITZ_RTOL
 from .._core._checks import hurwitz_margin as hurwitz_margin
 from .._core._checks import is_hurwitz as is_hurwitz
-from ..errors import DimensionError, ModelError, ModelFileError
-
-
-def first_text(value: Any) -> str | bytes | None:
-    """The first string found in a (nested) value, or None.
-
-    numpy converts numeric strings (``"0.4"``) to floats without complaint; a model file that quotes its numbers
-    is malformed (and ``eps = "0.01"`` is refused already), so matrices refuse them too instead of guessing.
-    """
-    if isinstance(value, str | bytes):
-        return value
-    if isinstance(value, np.ndarray):
-        if value.dtype.kind in "US":
-            return value.flat[0] if value.size else None
-        if value.dtype.kind != "O":
-            return None
-        value = value.ravel().tolist()
-    if isinstance(value, list | tuple):
-        for item in value:
-            found = first_text(item)
-            if found is not None:
-                return found
-    return None
-
-
-def as_matrix(value: Any, name: str) -> np.ndarray:
-    """Return ``value`` as a 2-D float array (a copy), refusing non-finite entries.
-
-    Parameters
-    ----------
-    value : array_like
-        A nested list, array, or scalar (a scalar becomes a 1 x 1 matrix).
-    name : str
-        Name used in error messages.
-
-    Returns
-    -------
-    ndarray of shape (rows, cols)
-    """
-    text = first_text(value)
-    if text is not None:
-        raise ModelError(f"{name} must be a numeric matrix; found the string {text!r} in it")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name} must be a numeric matrix; could not read it as one ({exc})") from None
-    if arr.ndim == 0:
-        arr = arr.reshape(1, 1)
-    if arr.ndim != 2:
-        raise DimensionError(f"{name} must be a 2-D matrix; found an array with {arr.ndim} dimension(s)")
-    if arr.size and not np.all(np.isfinite(arr)):
-        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
-        raise ModelError(f"{name} has a non-finite entry (NaN or inf) at index {bad}")
-    arr.setflags(write=False)
-    return arr
-
-
-def as_vector(value: Any, name: str) -> np.ndarray:
-    """Return ``value`` as a 1-D finite float array (a read-only copy)."""
-    text = first_text(value)
-    if text is not None:
-        raise ModelError(f"{name} must be a numeric vector; found the string {text!r} in it")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name} must be a numeric vector; could not read it as one ({exc})") from None
-    if arr.ndim == 2 and 1 in arr.shape:
-        arr = arr.ravel()
-    if arr.ndim != 1:
-        raise DimensionError(f"{name} must be a vector; found an array of shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ModelError(
-            f"{name} has a non-finite entry (NaN or inf) at index {int(np.argmax(~np.isfinite(arr)))}"
-        )
-    arr.setflags(write=False)
-    return arr
-
-
-def check_shape(arr: np.ndarray, expected: tuple[int, int], name: str, why: str = "") -> None:
-    """Raise :class:`DimensionError` unless ``arr.shape == expected``."""
-    if arr.shape != tuple(expected):
-        tail = f" ({why})" if why else ""
-        raise DimensionError(
-            f"Incompatible dimensions of {name}; expected {tuple(expected)} but found {arr.shape}{tail}"
-        )
-
-
-def check_square(arr: np.ndarray, name: str) -> None:
-    """Raise :class:`DimensionError` unless ``arr`` is square."""
-    if arr.shape[0] != arr.shape[1]:
-        raise DimensionError(f"{name} must be square; found shape {arr.shape}")
-
-
-def weight_matrix(value: Any, size: int, name: str, *, definite: bool) -> np.ndarray:
-    """Validate a cost weight: scalar (times identity) or symmetric (size, size) matrix.
-
-    Parameters
-    ----------
-    value : float or array_like
-        The weight.
-    size : int
-        Expected dimension.
-    name : str
-        Name used in messages (``"Q"``, ``"R"``...).
-    definite : bool
-        Require positive definiteness (``R``) instead of semi-definiteness (``Q``).
-
-    Returns
-    -------
-    ndarray of shape (size, size)
-    """
-    if np.ndim(value) == 0:
-        if isinstance(value, str | bytes):
-            raise ModelError(f"{name} must be a number or a matrix; found {value!r}")
-        try:
-            arr = np.array(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ModelError(f"{name} must be a number or a matrix; found {value!r}") from None
-    else:
-        arr = as_matrix(value, name)
-    if arr.ndim == 0:
-        if not np.isfinite(arr):
-            raise ModelError(f"{name} must be finite; found {float(arr)}")
-        arr = float(arr) * np.eye(size)
-    check_shape(arr, (size, size), name)
-    if not np.allclose(arr, arr.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(arr).max(initial=0.0)))):
-        raise ModelError(f"{name} must be symmetric; found an asymmetry of {np.abs(arr - arr.T).max():.3g}")
-    arr = 0.5 * (arr + arr.T)
-    lam_min = float(np.linalg.eigvalsh(arr).min()) if size else 0.0
-    scale = max(1.0, float(np.abs(arr).max(initial=0.0)))
-    if definite and lam_min <= 1e-12 * scale:
-        raise ModelError(f"{name} must be positive definite; its smallest eigenvalue is {lam_min:.3g}")
-    if not definite and lam_min < -1e-10 * scale:
-        raise ModelError(f"{name} must be positive semi-definite; its smallest eigenvalue is {lam_min:.3g}")
-    arr = np.array(arr)
-    arr.setflags(write=False)
-    return arr
+from .._core._matrices import as_matrix as as_matrix
+from .._core._matrices import as_vector as as_vector
+from .._core._matrices import check_shape as check_shape
+from .._core._matrices import check_square as check_square
+from .._core._matrices import first_text as first_text
+from .._core._matrices import weight_matrix as weight_matrix
+from ..errors import ModelError, ModelFileError
 
 
 def check_model_table(
@@ -178,3 +48,13 @@ def check_model_table(
     if not isinstance(design_raw, dict):
         raise ModelFileError(f"{source}: design must be a table of {', '.join(design_keys)}")
     return design_raw
+
+
+def check_eps(eps: Any) -> float:
+    """Validate the singular-perturbation parameter: a finite number > 0."""
+    if isinstance(eps, bool) or not isinstance(eps, int | float | np.floating | np.integer):
+        raise ModelError(f"eps must be a number > 0; found {eps!r} of type {type(eps).__name__}")
+    value = float(eps)
+    if not np.isfinite(value) or value <= 0:
+        raise ModelError(f"eps must be a finite number > 0; found {value}")
+    return value

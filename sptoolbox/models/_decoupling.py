@@ -13,17 +13,36 @@ the system splits into ``xs' = As(eps) xs + Bs(eps) u`` and
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ComputationError
 
-if TYPE_CHECKING:
-    from ._sp import SingularlyPerturbedSystem
-
 __all__ = ["ChangDecoupling", "chang_decoupling"]
+
+
+class _SPBlocks(Protocol):
+    """What the decoupling reads of a :class:`~sptoolbox.models.SingularlyPerturbedSystem`.
+
+    A protocol, not the class itself: the class's ``exact_slow`` calls this module, and this module does not
+    import the class back (no import cycle).
+    """
+
+    A11: np.ndarray
+    A12: np.ndarray
+    A21: np.ndarray
+    A22: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    eps: float
+
+    @property
+    def n_slow(self) -> int: ...
+
+    @property
+    def n_fast(self) -> int: ...
 
 
 @dataclass(frozen=True)
@@ -55,7 +74,7 @@ class ChangDecoupling:
 
 
 def chang_decoupling(
-    system: SingularlyPerturbedSystem, *, tol: float = 1e-13, max_iter: int = 500
+    system: _SPBlocks, *, tol: float = 1e-13, max_iter: int = 500
 ) -> ChangDecoupling:
     """Exact slow/fast decoupling of ``system`` at its ``eps``.
 

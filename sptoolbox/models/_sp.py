@@ -17,20 +17,11 @@ import numpy as np
 
 from .._core._checks import hurwitz_margin, is_hurwitz
 from ..errors import AssumptionError, ModelError
-from ._checks import as_matrix, check_shape, check_square
+from ._checks import as_matrix, check_eps, check_shape, check_square
 from ._lti import LTISystem
+from ._split import as_lti, split_coordinates
 
-__all__ = ["SingularlyPerturbedSystem", "check_eps"]
-
-
-def check_eps(eps: Any) -> float:
-    """Validate the singular-perturbation parameter: a finite number > 0."""
-    if isinstance(eps, bool) or not isinstance(eps, int | float | np.floating | np.integer):
-        raise ModelError(f"eps must be a number > 0; found {eps!r} of type {type(eps).__name__}")
-    value = float(eps)
-    if not np.isfinite(value) or value <= 0:
-        raise ModelError(f"eps must be a finite number > 0; found {value}")
-    return value
+__all__ = ["SPDecomposition", "SingularlyPerturbedSystem", "check_eps"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,18 +175,89 @@ class SingularlyPerturbedSystem:
         return self.full().to_statespace()
 
     @classmethod
-    def from_lti(cls, A: Any, B: Any = None, *, n_slow: int, C: Any = None, min_gap: float = 2.0) -> Any:
-        """Split a generic LTI plant by its slow and fast invariant subspaces.
+    def from_lti(
+        cls,
+        A: Any,
+        B: Any = None,
+        *,
+        n_slow: int | None = None,
+        T: Any = None,
+        G: Any = None,
+        C: Any = None,
+        eps: float | None = None,
+        min_gap: float = 2.0,
+    ) -> SPDecomposition:
+        """Split a generic LTI plant by its slow and fast invariant subspaces (or a given ``T``).
 
-        See :func:`sptoolbox.models.decompose` (this is the same function); ``A`` may also be an
-        :class:`LTISystem` or a python-control ``StateSpace`` (then ``B``, ``C`` come from it).
+        See :func:`sptoolbox.models.decompose` (this is the same function, with the same parameters); ``A``
+        may also be an :class:`LTISystem` or a python-control ``StateSpace`` (then ``B``, ``C`` come from it).
         """
-        from ._decompose import decompose
-
-        return decompose(A, B, n_slow=n_slow, C=C, min_gap=min_gap)
+        s = split_coordinates(as_lti(A, B, C), n_slow=n_slow, T=T, G=G, eps=eps, min_gap=min_gap)
+        r, e = s.T.shape[0], s.eps
+        system = cls(
+            A11=s.Ah[:r, :r],
+            A12=s.Ah[:r, r:],
+            A21=e * s.Ah[r:, :r],
+            A22=e * s.Ah[r:, r:],
+            B1=s.Bh[:r],
+            B2=e * s.Bh[r:],
+            eps=e,
+            C=s.Ch,
+        )
+        return SPDecomposition(
+            system=system,
+            T=s.T,
+            G=s.G,
+            eps=e,
+            eps_estimate=s.eps_estimate,
+            gap=s.gap,
+            slow_eigenvalues=s.slow_eigenvalues,
+            fast_eigenvalues=s.fast_eigenvalues,
+        )
 
     def __repr__(self) -> str:
         return (
             f"SingularlyPerturbedSystem(n_slow={self.n_slow}, n_fast={self.n_fast}, "
             f"n_inputs={self.n_inputs}, eps={self.eps:g})"
         )
+
+
+@dataclass(frozen=True, eq=False)
+class SPDecomposition:
+    """A generic LTI plant written in explicit SP form.
+
+    Attributes
+    ----------
+    system : SingularlyPerturbedSystem
+        The plant in the coordinates ``[y; z] = [T; G] x``.
+    T : ndarray of shape (r, n)
+        Slow-state map ``y = T x``.
+    G : ndarray of shape (n - r, n)
+        Fast-state map ``z = G x``.
+    eps : float
+        The eps used to scale the fast block (estimated unless given).
+    eps_estimate : float
+        ``|lambda_r| / |lambda_(r+1)|`` with eigenvalues sorted by modulus.
+    gap : float
+        ``|lambda_(r+1)| / |lambda_r|`` (``inf`` when the slow eigenvalues are all zero).
+    slow_eigenvalues, fast_eigenvalues : ndarray
+        Eigenvalues of ``A`` assigned to each subspace.
+    """
+
+    system: SingularlyPerturbedSystem
+    T: np.ndarray
+    G: np.ndarray
+    eps: float
+    eps_estimate: float
+    gap: float
+    slow_eigenvalues: np.ndarray
+    fast_eigenvalues: np.ndarray
+
+    @property
+    def transform(self) -> np.ndarray:
+        """``[T; G]``, shape (n, n): ``[y; z] = transform @ x``."""
+        return np.vstack([self.T, self.G])
+
+    def to_original(self, xi: np.ndarray) -> np.ndarray:
+        """Map SP coordinates ``[y; z]`` (shape (..., n)) back to ``x``."""
+        return np.linalg.solve(self.transform, np.asarray(xi, dtype=float).T).T

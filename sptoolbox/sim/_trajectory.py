@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sptoolbox._core._checks import check_time_grid
 from sptoolbox._core._io import write_atomic
 from sptoolbox.errors import DataError
 
@@ -92,19 +93,8 @@ class Trajectory:
 
     def __post_init__(self) -> None:
         t = _as_float_array("t", self.t)
-        if t.ndim != 1:
-            raise DataError(f"t must be 1-D of shape (n_samples,); got shape {t.shape}")
+        check_time_grid(t)
         n = t.shape[0]
-        if n < 2:
-            raise DataError(f"a trajectory needs at least 2 time stamps; got {n}")
-        if not np.all(np.isfinite(t)):
-            raise DataError(f"t has a non-finite value at row {int(np.flatnonzero(~np.isfinite(t))[0])}")
-        steps = np.diff(t)
-        if np.any(steps <= 0):
-            k = int(np.flatnonzero(steps <= 0)[0])
-            raise DataError(
-                f"t must be strictly increasing; t[{k + 1}] = {float(t[k + 1])!r} follows t[{k}] = {float(t[k])!r}"
-            )
         object.__setattr__(self, "t", _freeze(t))
 
         if self.y is None and self.x is None:

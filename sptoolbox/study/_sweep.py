@@ -5,7 +5,8 @@ Jbar, the cost of Kbar on the full plant, the exact-slow-model gain K(eps) and t
 controller and the full optimum) and one *learning task per seed* runs :func:`sptoolbox.experiment.run_learning`
 (Algorithm 1, the slow-state learner: data and weights only) and :func:`sptoolbox.certify.eps_star` of the learned
 gain. The tasks go to any :class:`concurrent.futures.Executor` (see :mod:`sptoolbox.study._executors`). A task
-depends only on its arguments, its exploration seed included, so the rows do not depend on the executor.
+depends only on its arguments, its exploration seed included, so the rows do not depend on the executor
+(the tasks are in :mod:`sptoolbox.study._tasks`).
 
 The rows are tidy: one per (sweep value, seed), with the reference columns of its sweep value repeated. A
 learning task that fails (for instance Kleinman's iteration meeting an indefinite ``P`` at a large eps) keeps its
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
@@ -27,6 +27,7 @@ import numpy as np
 from ._executors import SerialExecutor, StudyError, describe_executor, run_tasks
 from ._slopes import Slope, loglog_slope
 from ._table import json_ready, rows_to_csv, rows_to_frame, write_csv
+from ._tasks import fro, run_task
 
 __all__ = ["SweepResult", "eps_sweep", "q_scale_sweep", "exploration_length_sweep", "with_z_weight",
            "EPS_COLUMNS", "SLOPE_COLUMNS"]
@@ -185,116 +186,6 @@ class SweepResult:
         })
 
 
-# --------------------------------------------------------------------------- tasks (module level: picklable)
-def _fro(K: Any) -> float:
-    return float(np.linalg.norm(np.asarray(K, dtype=float)))
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
-
-
-def _reference_task(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
-    """Model-based columns of one sweep point, warnings (e.g. an overflowing Chang iteration) kept in the row."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        out = _references(plant, parts)
-    text = _warnings_text(caught)
-    if text:
-        out["reference_warnings"] = text
-    return out
-
-
-def _references(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
-    """Each part that fails leaves its columns out and says why in ``reference_error``."""
-    from ..certify import eps_star
-    from ..reference import composite_control, cost_of_gain, full_lqr, gain_perturbation, slow_gain_cost, slow_lqr
-
-    s, d = plant.system, plant.design
-    out: dict[str, Any] = {}
-    errors: list[str] = []
-    y0 = None if d.x0 is None else s.T @ d.x0
-    try:
-        slow = slow_lqr(s, d.Q, d.R, y0=y0)
-    except Exception as exc:  # nothing else can be judged without Kbar
-        return {"reference_error": f"slow LQR: {_one_line(exc)}"}
-    out.update(Kbar=slow.K.tolist(), Jbar=slow.J)
-    try:
-        out["J_slow_on_full"] = slow_gain_cost(s, slow.K, d.Q, d.R, x0=d.x0)
-        out["J_slow_on_full_gap"] = abs(out["J_slow_on_full"] - slow.J)
-    except Exception as exc:
-        errors.append(f"cost of Kbar: {_one_line(exc)}")
-    if "exact" in parts:
-        try:
-            # K(eps) from the Chang exact slow model, and dK (docs/theory/singular-perturbation.md#theorem-2)
-            gp = gain_perturbation(s, d.Q, d.R)
-            out.update(K_exact_slow=gp.K_exact.tolist(), dK_first_order=gp.dK.tolist(),
-                       K_exact_slow_gap=_fro(gp.K_exact - slow.K), dK_first_order_norm=_fro(gp.dK),
-                       dK_second_order_residual=_fro(gp.K_exact - slow.K - gp.dK))
-        except Exception as exc:
-            errors.append(f"exact slow model: {_one_line(exc)}")
-    if "composite" in parts:
-        try:
-            comp = composite_control(s, d.Q_full, d.R_full)
-            full = full_lqr(s, d.Q_full, d.R_full, x0=d.x0)
-            out["J_composite"] = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=d.x0)
-            out["J_full_opt"] = full.J
-            out["J_composite_gap"] = abs(out["J_composite"] - full.J)
-        except Exception as exc:
-            errors.append(f"composite / full optimum: {_one_line(exc)}")
-    if "eps_star" in parts:
-        try:
-            out["eps_star_Kbar"] = eps_star(s, slow.K, gain="slow").value
-        except Exception as exc:
-            errors.append(f"eps* of Kbar: {_one_line(exc)}")
-    if errors:
-        out["reference_error"] = "; ".join(errors)
-    return out
-
-
-def _learning_task(plant: Any, settings: Any) -> dict[str, Any]:
-    """One learning run (Algorithm 1 on simulated data) and eps* of its gain; an exception becomes ``error``."""
-    from ..certify import eps_star
-    from ..experiment import run_learning
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            run = run_learning(plant, "slow", settings)
-        except Exception as exc:
-            return {"error": _one_line(exc), "warnings": _warnings_text(caught)}
-        L = run.learner
-        out: dict[str, Any] = {
-            "K_learned": L.K_.tolist(), "J_learned_on_full": run.J_on_full, "stable": run.stable,
-            "iterations": int(L.n_iter_), "converged": bool(L.converged_), "samples": int(L.n_samples_),
-            "rank": int(L.rank_), "condition": float(L.condition_), "exploration_time": float(L.exploration_time_),
-        }
-        note = None
-        try:
-            out["eps_star_learned"] = eps_star(plant.system, L.K_, gain="slow").value
-        except Exception as exc:  # the gain was learned: keep the row, say why eps* is missing
-            note = f"eps* of the learned gain not computed: {_one_line(exc)}"
-    text = " | ".join(t for t in (_warnings_text(caught), note) if t)
-    out["warnings"] = text or None
-    return out
-
-
-def _warnings_text(caught: Sequence[warnings.WarningMessage]) -> str | None:
-    msgs = list(dict.fromkeys(f"{w.category.__name__}: {str(w.message).splitlines()[0]}" for w in caught))
-    return " | ".join(msgs) if msgs else None
-
-
-def _run_task(kind: str, **kwargs: Any) -> dict[str, Any]:
-    """Dispatch one task; the wall-clock seconds come back beside the columns."""
-    import time
-
-    t0 = time.perf_counter()
-    out = (_reference_task if kind == "reference" else _learning_task)(**kwargs)
-    out["_seconds"] = time.perf_counter() - t0
-    return out
-
-
 # --------------------------------------------------------------------------- shared machinery
 def _resolve_family(system_family: Any) -> tuple[str, Callable[[float], Any]]:
     """A name and an ``eps -> Plant`` map from a Plant, a model name/file, or a callable."""
@@ -417,7 +308,7 @@ def _run_study(*, study: str, parameter: str, system: str, values: list[float], 
         for seed in seeds:
             tasks.append({"kind": "learn", "plant": plant, "settings": settings_of(i, seed)})
     executor = executor if executor is not None else SerialExecutor()
-    results, seconds = run_tasks(_run_task, tasks, executor, progress=progress, desc=f"{study} sweep")
+    results, seconds = run_tasks(run_task, tasks, executor, progress=progress, desc=f"{study} sweep")
     task_seconds = [float(r.pop("_seconds", float("nan"))) for r in results]
     rows: list[dict[str, Any]] = []
     k = 0
@@ -447,9 +338,9 @@ def _derive(row: dict[str, Any]) -> None:
     """Gaps of the learned gain against the reference of its sweep point (when both are there)."""
     K, Kbar = row.get("K_learned"), row.get("Kbar")
     if K is not None and Kbar is not None:
-        gap = _fro(np.asarray(K) - np.asarray(Kbar))
+        gap = fro(np.asarray(K) - np.asarray(Kbar))
         row["K_learned_gap"] = gap
-        row["K_learned_rel_gap"] = gap / _fro(Kbar)
+        row["K_learned_rel_gap"] = gap / fro(Kbar)
     J, Jbar = row.get("J_learned_on_full"), row.get("Jbar")
     if J is not None and Jbar is not None:
         row["J_learned_gap"] = abs(float(J) - float(Jbar))

@@ -220,12 +220,16 @@ def test_base_class_does_not_pick_a_signal(stable_traj):
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
-        ({"Q": np.eye(3)}, DimensionError, r"^Q has shape \(3, 3\); expected \(2, 2\) for a signal of 2 columns$"),
-        ({"R": np.eye(2)}, DimensionError, r"^R has shape \(2, 2\); expected \(1, 1\) for an input of 1 column$"),
-        ({"K0": np.zeros((1, 3))}, DimensionError, r"^K0 has shape \(1, 3\); expected \(1, 2\)"),
-        ({"Q": np.diag([1.0, -1.0])}, ModelError, "Q is not positive semidefinite"),
-        ({"Q": np.array([[1.0, 1.0], [0.0, 1.0]])}, ModelError, "Q is not symmetric"),
-        ({"R": 0.0}, ModelError, "R is not positive definite"),
+        # The words of a model file's weights (one checker, sptoolbox._core._matrices), with the data's sizes.
+        ({"Q": np.eye(3)}, DimensionError,
+         r"^Incompatible dimensions of Q; expected \(2, 2\) but found \(3, 3\) \(a signal of 2 columns\)$"),
+        ({"R": np.eye(2)}, DimensionError,
+         r"^Incompatible dimensions of R; expected \(1, 1\) but found \(2, 2\) \(an input of 1 column\)$"),
+        ({"K0": np.zeros((1, 3))}, DimensionError,
+         r"^Incompatible dimensions of K0; expected \(1, 2\) but found \(1, 3\)"),
+        ({"Q": np.diag([1.0, -1.0])}, ModelError, "Q must be positive semi-definite"),
+        ({"Q": np.array([[1.0, 1.0], [0.0, 1.0]])}, ModelError, "Q must be symmetric"),
+        ({"R": 0.0}, ModelError, "R must be positive definite"),
     ],
 )
 def test_bad_weights(stable_traj, kwargs, error, message):

@@ -15,6 +15,9 @@ from sptoolbox.sim import design_exploration, simulate
 SIZES = [2, 3, 4, 3]
 
 
+_Q_SHAPE = r"cluster 1: Incompatible dimensions of Q; expected \(1, 1\) but found \(2, 2\)"
+
+
 @pytest.fixture(scope="module")
 def network():
     """A 12-agent, 4-cluster consensus network with shuffled agent indices (F = 0, B = I)."""
@@ -134,7 +137,7 @@ def test_decentralized_threads_report_the_first_failing_cluster(network):
     # Clusters 1 and 3 get a bad weight; with threads the error still names cluster 1, as the serial loop does.
     Qs = [10.0, np.eye(2), 10.0, np.eye(3)]
     for n_jobs in (None, 4):
-        with pytest.raises(DimensionError, match="cluster 1: Q has shape"):
+        with pytest.raises(DimensionError, match=_Q_SHAPE):
             DecentralizedClusterADP(clusters=network["clusters"], Q=Qs, R=1.0, K0=1.0, n_jobs=n_jobs).fit(
                 network["traj"])
 
@@ -151,7 +154,7 @@ def test_decentralized_per_cluster_weights(network):
     assert np.all(np.diff([g[0, 0] for g in est.gains_]) * np.diff(Qs) > 0)  # larger weight, larger gain
     with pytest.raises(DimensionError, match="Q lists 3 per-cluster values; expected one per cluster"):
         DecentralizedClusterADP(clusters=network["clusters"], Q=[1.0, 2.0, 3.0], R=1.0).fit(network["traj"])
-    with pytest.raises(DimensionError, match="cluster 1: Q has shape"):
+    with pytest.raises(DimensionError, match=_Q_SHAPE):
         DecentralizedClusterADP(clusters=network["clusters"], Q=[1.0, np.eye(2), 1.0, 1.0], R=1.0).fit(
             network["traj"])
 

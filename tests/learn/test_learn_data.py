@@ -104,7 +104,7 @@ def test_non_increasing_time():
     t, y, u = _smooth_record()
     t = t.copy()
     t[5] = t[4]
-    with pytest.raises(DataError, match=r"not strictly increasing: t\[5\]"):
+    with pytest.raises(DataError, match=r"t must be strictly increasing; t\[5\]"):
         build_data_matrices(t, y, u, interval=0.1)
 
 
@@ -132,7 +132,7 @@ def test_wrong_dimensions():
     t, y, u = _smooth_record()
     with pytest.raises(DataError, match=r"y must be an array of shape \(n_samples, n_columns\)"):
         build_data_matrices(t, y[:, :, None], u, interval=0.1)
-    with pytest.raises(DataError, match="t must be a 1-D array"):
+    with pytest.raises(DataError, match=r"t must be 1-D of shape \(n_samples,\)"):
         build_data_matrices(t[:, None], y, u, interval=0.1)
 
 

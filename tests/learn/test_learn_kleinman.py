@@ -119,7 +119,7 @@ def test_max_iter_returns_when_asked(simulate):
 def test_weight_shapes_are_checked(simulate):
     traj = _record(simulate)
     data = build_data_matrices(traj.t, traj.x, traj.u, interval=0.1)
-    with pytest.raises(DimensionError, match=r"Q has shape \(3, 3\); expected \(2, 2\)"):
+    with pytest.raises(DimensionError, match=r"Incompatible dimensions of Q; expected \(2, 2\) but found \(3, 3\)"):
         kleinman_offpolicy(data, np.eye(3), R1, np.zeros((1, 2)))
 
 

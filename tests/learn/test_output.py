@@ -147,6 +147,6 @@ def test_bad_design_inputs(record):
         OutputFeedbackADP(observer=obs, T=T, Q=Q, R=R, K0=K0, discard="later").fit(traj)
     with pytest.raises(DataError, match="measured output"):
         OutputFeedbackADP(observer=obs, T=T, Q=Q, R=R, K0=K0).fit(SimpleNamespace(t=traj.t, u=traj.u))
-    with pytest.raises(DimensionError, match="K0 has shape"):
+    with pytest.raises(DimensionError, match=r"Incompatible dimensions of K0; expected \(1, 2\) but found \(1, 3\)"):
         OutputFeedbackADP(observer=obs, T=T, Q=Q, R=R, K0=[[1.0, 0.0, 0.0]]).fit(traj)
 

@@ -43,13 +43,13 @@ def test_python_control_is_imported_lazily():
 
 def test_trajectory_imports_no_model_or_simulator():
     # Trajectory is pure numpy: its module imports nothing of the toolbox but the errors and the low-level core
-    # (its atomic write, below the models), so a measured record is
+    # (its atomic write and time-grid check, below the models), so a measured record is
     # read without the model side (docs/learners.md#the-model-free-boundary); the learners do not import it at all.
     import grimp
 
     graph = grimp.build_graph("sptoolbox")
-    assert graph.find_modules_directly_imported_by("sptoolbox.sim._trajectory") == {"sptoolbox.errors",
-                                                                                     "sptoolbox._core._io"}
+    assert graph.find_modules_directly_imported_by("sptoolbox.sim._trajectory") == {
+        "sptoolbox.errors", "sptoolbox._core._io", "sptoolbox._core._checks"}
     code = (
         "import sys, sptoolbox.learn; "
         "sys.exit(any(m.startswith(('sptoolbox.models', 'sptoolbox.sim')) for m in sys.modules))"

@@ -104,7 +104,7 @@ def run_section_7(*, quick: bool = False, seed: int = 0, progress: _PROGRESS | N
     -------
     Section7
     """
-    from .. import paper
+    from .. import paper  # the package, not _section7: tests and users patch its public functions
     from ..experiment import LearningSettings, run_network_learning
     from ..models import load_model
 
@@ -231,7 +231,7 @@ def comparison_rows(result: Section7) -> list[Row]:
     -------
     list of Row
     """
-    from ..paper import PAPER
+    from ._constants import PAPER
 
     rows: list[Row] = []
     n = result.numbers
@@ -391,8 +391,8 @@ def _network_slow_eigenvalues() -> list[float]:
 # ------------------------------------------------------------------------------------------------ figures
 def _figures(result: Section7, folder: Path) -> list[tuple[str, str, str]]:
     """Draw the report's figures into ``folder``; return ``(section, file name, caption)`` per figure."""
-    from . import _paper_figures as pf
-    from ._figures import plot_convergence
+    from ..report import _paper_figures as pf
+    from ..report._figures import plot_convergence
 
     runs = result.runs
     out: list[tuple[str, str, str]] = []

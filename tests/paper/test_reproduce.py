@@ -1,4 +1,4 @@
-"""The report builder of `sptoolbox reproduce` (sptoolbox.report._reproduce): output directory rules,
+"""The report builder of `sptoolbox reproduce` (sptoolbox.paper._reproduce): output directory rules,
 atomic writes, Table 2 when the output-feedback module provides it, Markdown/HTML rendering."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import pytest
 
 from sptoolbox import paper
 from sptoolbox.errors import DataError
-from sptoolbox.report import _reproduce as rp
+from sptoolbox.paper import _reproduce as rp
 
 
 def test_output_dir_rules(tmp_path):
