@@ -11,6 +11,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._core._sizes import RIGHTMOST_POLES_STATES, SPARSE_SIMULATION_STATES
 from ..errors import ModelError
 from ..learn import ClusterADP, DecentralizedClusterADP, FullStateADP
 from ..models import NetworkPlant
@@ -25,11 +26,6 @@ __all__ = ["NetworkLearner", "NETWORK_LEARNERS", "SPARSE_SIMULATION_STATES", "re
 
 NetworkLearner = Literal["full", "central", "decentral"]
 NETWORK_LEARNERS = ("full", "central", "decentral")
-
-#: From this many states on, the reduced designs' experiment is simulated on the sparse network
-#: (:meth:`~sptoolbox.models.ClusteredNetwork.sparse_system`, ``sim/_sparse.py``) instead of its dense form: measured
-#: at 500 agents, 0.35 s vs 0.69 s (central) and 0.16 s vs 0.59 s (decentral); at 250 about equal.
-SPARSE_SIMULATION_STATES = 256
 
 
 def reduced_experiment_system(plant: NetworkPlant) -> Any:
@@ -112,9 +108,9 @@ def initial_gains(plant: NetworkPlant, learner: NetworkLearner) -> np.ndarray:
             K0 = np.zeros_like(K0) + np.kron(np.eye(net.n_clusters), np.ones((s, s))) * K0  # its diagonal blocks
         # Through the network's own closed loop: dense eigenvalues for small networks, the rightmost few by
         # ARPACK on the sparse loop for large ones; the tolerance is judge_network's.
-        # From 1,000 states only the rightmost few are computed (dense: 0.6 s at 1,000 states, 3.4 s at 2,000;
-        # the certified sparse path: 0.03 s and 0.1 s for a symmetric loop).
-        check = {"eigenvalues": closed_loop_eigenvalues(net, K0, k=net.n_slow + 2 if net.n_states >= 1000 else None)}
+        # From RIGHTMOST_POLES_STATES on, only the rightmost few are computed.
+        k = net.n_slow + 2 if net.n_states >= RIGHTMOST_POLES_STATES else None
+        check = {"eigenvalues": closed_loop_eigenvalues(net, K0, k=k)}
     default = "(default zeros) " if key != "K0_full" and d.K0 is None else ""
     require_stabilizing(**check, message=(
         f"{key} {default}does not stabilize the network (max Re eig of the closed loop {{margin:.4g}}; the "

@@ -15,6 +15,7 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from .._core._clusters import averaging_map
+from .._core._sizes import DENSE_EIG_AGENTS, DENSE_LIMIT
 from ..errors import DimensionError, ModelError
 from ._checks import as_matrix, check_square
 from ._decompose import SPDecomposition, decompose
@@ -27,13 +28,10 @@ from ._network_checks import (
     check_marginally_stable,
 )
 from ._network_random import random_network_parts
-from ._network_spectrum import _DENSE_EIG_AGENTS, smallest_laplacian_eigenpairs
+from ._network_spectrum import smallest_laplacian_eigenpairs
 from ._sp import check_eps
 
 __all__ = ["DENSE_LIMIT", "ClusteredNetwork"]
-
-#: Largest number of states (n s) for which dense n s x n s matrices are formed (``full()``, ``to_sp()``).
-DENSE_LIMIT = 3000
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,7 +238,7 @@ class ClusteredNetwork:
         L = self.L_ext
         if L.nnz == 0:
             return 0.0
-        if self.n_agents <= _DENSE_EIG_AGENTS:
+        if self.n_agents <= DENSE_EIG_AGENTS:
             return float(sla.eigh(L.toarray(), eigvals_only=True)[-1])
         return float(spla.eigsh(sp.csc_array(L), k=1, which="LA", return_eigenvectors=False)[0])
 

@@ -9,13 +9,11 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._core._sizes import DENSE_EIG_AGENTS
 from ..errors import ModelError
 
 __all__ = ["smallest_laplacian_eigenpairs"]
 
-# Below this many agents, eigenvalue problems on n x n Laplacians are solved densely (LAPACK is faster and
-# more robust than ARPACK there); above it, sparse shift-invert Lanczos.
-_DENSE_EIG_AGENTS = 1500
 
 def smallest_laplacian_eigenpairs(Lap: Any, k: int, *, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The ``k`` smallest eigenvalues (and eigenvectors) of a symmetric PSD Laplacian.
@@ -46,7 +44,7 @@ def smallest_laplacian_eigenpairs(Lap: Any, k: int, *, vectors: bool = True) -> 
     else:
         diag = np.diag(np.asarray(Lap, dtype=float))
     scale = max(float(diag.max(initial=0.0)), 1e-300)
-    if n <= _DENSE_EIG_AGENTS or k >= n - 1:
+    if n <= DENSE_EIG_AGENTS or k >= n - 1:
         dense = Lap.toarray() if sp.issparse(Lap) else np.asarray(Lap, dtype=float)
         if vectors:
             lam, V = sla.eigh(dense, subset_by_index=[0, k - 1])

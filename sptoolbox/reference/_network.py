@@ -26,6 +26,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._core._checks import check_length
+from .._core._sizes import DECOMPOSE_STATES
 from ..errors import ComputationError, ModelError
 from ..models._checks import as_vector, weight_matrix
 from ..models._network import ClusteredNetwork
@@ -52,10 +53,6 @@ __all__ = [
     "reduced_gain_cost",
     "decentral_gain_cost",
 ]
-
-# Below this many states the aggregate model comes from decompose() (the SP form itself); above, from a sparse
-# saddle-point solve that gives the same (As, Bs) without dense n s x n s matrices.
-_DECOMPOSE_STATES = 500
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,7 +142,7 @@ def aggregate_slow_model(network: ClusteredNetwork, *, method: str = "auto") -> 
     if method not in ("auto", "decompose", "sparse"):
         raise ModelError(f"unknown method {method!r}; expected 'auto', 'decompose' or 'sparse'")
     if method == "auto":
-        method = "decompose" if network.n_states <= _DECOMPOSE_STATES else "sparse"
+        method = "decompose" if network.n_states <= DECOMPOSE_STATES else "sparse"
     if method == "decompose":
         slow = network.to_sp(projected=True).system.slow()
         return slow.A, slow.B, method

@@ -9,6 +9,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._core._checks import is_hurwitz_eigenvalues
+from .._core._sizes import COST_LIMIT, EIG_GRAMIAN_MIN_STATES, LOWRANK_MIN_STATES
 from ..errors import ComputationError, ModelError
 from ..models._checks import weight_matrix
 from ..models._network import ClusteredNetwork
@@ -23,11 +24,6 @@ from ._network_gains import (
 )
 
 __all__ = ["COST_LIMIT", "DecentralCost", "reduced_gain_cost", "decentral_gain_cost"]
-
-#: Largest number of network states n s for which costs may be a dense O((n s)^3) Lyapunov solve
-#: (``method="dense"``; ``method="auto"`` is low-rank ADI from 1,000 states already). Measured on a shared,
-#: loaded 2-core machine: 3.7 s at 1,000 states, 13-14 s at 2,000.
-COST_LIMIT = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,13 +49,12 @@ class DecentralCost:
 
 
 _COST_METHODS = ("auto", "dense", "lowrank")
-_LOWRANK_MIN_STATES = 1000
 
 
 def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> str:
     """``"dense"`` or ``"lowrank"`` for a cost on ``network``.
 
-    ``auto``: dense below :data:`_LOWRANK_MIN_STATES` states, low-rank from there (with ``x0`` or the default
+    ``auto``: dense below :data:`LOWRANK_MIN_STATES` states, low-rank from there (with ``x0`` or the default
     ``S0``). Measured on the 20-cluster benchmark family with the same costs to 1e-13: a decentralized gain 0.35 s
     dense vs 0.11 s low-rank at 1,000 agents and 2.3 s vs 0.43 s at 2,000; a learned centralized gain (not exactly
     symmetric) 1.5 s vs 0.46 s and 9.2 s vs 1.2 s.
@@ -67,7 +62,7 @@ def _cost_method(network: ClusteredNetwork, method: str, what: str, S0: Any) -> 
     if method not in _COST_METHODS:
         raise ModelError(f"unknown method {method!r}; expected one of {', '.join(map(repr, _COST_METHODS))}")
     if method == "auto":
-        method = "lowrank" if network.n_states >= _LOWRANK_MIN_STATES else "dense"
+        method = "lowrank" if network.n_states >= LOWRANK_MIN_STATES else "dense"
         if method == "lowrank" and S0 is not None and network.n_states <= COST_LIMIT:
             method = "dense"  # a dense S0 needs the dense solve, which is still allowed here
     if method == "dense" and network.n_states > COST_LIMIT:
@@ -167,10 +162,6 @@ def _quasi_triangular_eigenvalues(S: np.ndarray) -> np.ndarray:
     return out
 
 
-# From this many states on, the Lyapunov solve of the cost goes through an eigendecomposition when its
-# eigenvectors are well conditioned (network closed loops are nearly normal): about half the CPU of the real
-# Schur form plus LAPACK trsyl, whose n x n solve is unblocked (measured at 1,000 states: 1.3 s vs 2.7 s).
-_EIG_GRAMIAN_MIN_STATES = 256
 # Largest 1-norm condition of the eigenvector matrix accepted there; the solution's relative error is about
 # cond(V)^2 times the round-off, so 1e3 keeps it near 1e-10. Above it, the Schur path is used.
 _EIG_COND_MAX = 1e3
@@ -218,7 +209,7 @@ def _slow_gramian(network: ClusteredNetwork, Acl: np.ndarray, S0: np.ndarray) ->
         TV = T @ V
         C = (V.T @ S0 @ V) / -(lam[:, None] + lam[None, :])
         return TV @ C @ TV.T, lam.astype(complex)
-    if Acl.shape[0] >= _EIG_GRAMIAN_MIN_STATES:
+    if Acl.shape[0] >= EIG_GRAMIAN_MIN_STATES:
         by_eig = _slow_gramian_by_eig(T, Acl, S0)
         if by_eig is not None:
             return by_eig

@@ -24,6 +24,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from .._core._checks import check_length
+from .._core._sizes import SYLVESTER_MIN_STATES
 from ..errors import ComputationError, DimensionError, ModelError
 from ..models import LTISystem, SingularlyPerturbedSystem, SparseLTISystem, from_statespace
 from ._exploration import SumOfSinusoids, _positive_int
@@ -320,16 +321,10 @@ def _check_rows(
         raise blew_up(f"at t = {t[k]:.6g} s (|x| > {_BLOWUP:.0e} x initial scale {scale:.3g})")
 
 
-# From this many states on, the forcing block Gamma is computed from the steady-state map of the exosystem (one
-# real Schur form of Acl and one Sylvester solve serve every step length) instead of exponentials of size
-# n + 2c: at n = 1000 with 640 exosystem states that is one n x n exponential instead of four of size 1,500.
-_SYLVESTER_MIN_STATES = 256
-
-
 class _Discretizer:
     """Exact discretization ``h -> (Phi_h, Gamma_h)`` of ``[[Acl, B H], [0, S]]`` for any step length ``h``.
 
-    Small plants use :func:`_discretize`. From :data:`_SYLVESTER_MIN_STATES` states on, ``Pi`` with
+    Small plants use :func:`_discretize`. From :data:`SYLVESTER_MIN_STATES` states on, ``Pi`` with
     ``Acl Pi - Pi S = -B H`` (the steady-state response ``x = Pi w`` to the exosystem) gives
     ``Gamma_h = Pi expm(S h) - Phi_h Pi``: exact, since ``x - Pi w`` obeys ``x' = Acl x``. ``S`` is already in real
     Schur form (2 x 2 rotation blocks), so after one real Schur form of ``Acl`` LAPACK ``trsyl`` solves for every
@@ -342,7 +337,7 @@ class _Discretizer:
         self.Pi: np.ndarray | None = None
         n, q = Acl.shape[0], S.shape[0]
         self.freq = S[np.arange(0, q, 2), np.arange(1, q, 2)]  # S's 2 x 2 blocks [[0, w], [-w, 0]]
-        if n >= _SYLVESTER_MIN_STATES and q > 0 and np.all(np.isfinite(Acl)):
+        if n >= SYLVESTER_MIN_STATES and q > 0 and np.all(np.isfinite(Acl)):
             self.Pi = _steady_state_map(Acl, BH, S)
 
     def __call__(self, h: float) -> tuple[np.ndarray, np.ndarray]:

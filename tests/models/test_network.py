@@ -313,8 +313,8 @@ def test_sparse_eigensolver_path_matches_dense(monkeypatch):
     # Lower the dense/sparse threshold so a 300-agent network takes the shift-invert Lanczos path.
     net = ClusteredNetwork.random([15] * 20, seed=8, shuffle=True)
     dense = net.slow_eigenvalues()
-    monkeypatch.setattr(spectrum_module, "_DENSE_EIG_AGENTS", 100)
-    monkeypatch.setattr(class_module, "_DENSE_EIG_AGENTS", 100)
+    monkeypatch.setattr(spectrum_module, "DENSE_EIG_AGENTS", 100)
+    monkeypatch.setattr(class_module, "DENSE_EIG_AGENTS", 100)
     again = ClusteredNetwork(net.clusters, net.edges)
     assert_allclose(again.slow_eigenvalues(), dense, rtol=1e-8, atol=1e-12)
     assert_allclose(again.eps_coupling, net.eps_coupling, rtol=1e-8)

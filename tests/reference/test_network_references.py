@@ -152,12 +152,12 @@ def test_large_network_cost_by_eigendecomposition_matches_the_schur_path(monkeyp
     import sptoolbox.reference._network_costs as rn
 
     net = ClusteredNetwork.random([60, 80, 70, 90], seed=8, shuffle=True)  # 300 agents: the eigen path
-    assert net.n_states >= rn._EIG_GRAMIAN_MIN_STATES
+    assert net.n_states >= rn.EIG_GRAMIAN_MIN_STATES
     r = net.n_clusters
     K = central_reference(net, 10.0 * np.eye(r), np.eye(r)).K + 0.01 * np.random.default_rng(1).normal(size=(r, r))
     x0 = np.random.default_rng(2).normal(size=net.n_states)
     by_eig = [reduced_gain_cost(net, K, 10.0, 1.0, x0=x0), reduced_gain_cost(net, K, 10.0, 1.0)]
-    monkeypatch.setattr(rn, "_EIG_GRAMIAN_MIN_STATES", 10**9)
+    monkeypatch.setattr(rn, "EIG_GRAMIAN_MIN_STATES", 10**9)
     by_schur = [reduced_gain_cost(net, K, 10.0, 1.0, x0=x0), reduced_gain_cost(net, K, 10.0, 1.0)]
     assert_allclose(by_eig, by_schur, rtol=1e-10)
 
@@ -274,7 +274,7 @@ def test_auto_switches_to_lowrank_above_its_threshold(monkeypatch):
     K = central_reference(net, 10.0, 1.0).K
     x0 = np.random.default_rng(3).standard_normal(net.n_states)
     want = direct_cost(net, K, 10.0 * np.eye(3), np.eye(3), x0)
-    monkeypatch.setattr(network_module, "_LOWRANK_MIN_STATES", 20)  # 30 states: above
+    monkeypatch.setattr(network_module, "LOWRANK_MIN_STATES", 20)  # 30 states: above
     _, poles = reduced_gain_cost(net, K, 10.0, 1.0, x0=x0, return_poles=True)
     assert poles.shape == (net.n_slow + 2,)  # ARPACK's rightmost: the low-rank path ran
     assert reduced_gain_cost(net, K, 10.0, 1.0, x0=x0) == pytest.approx(want, rel=1e-9)

@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from sptoolbox.errors import ComputationError
 from sptoolbox.models import LTISystem
 from sptoolbox.sim import SumOfSinusoids, design_exploration, simulate
-from sptoolbox.sim._simulate import _SYLVESTER_MIN_STATES, _discretize, _Discretizer
+from sptoolbox.sim._simulate import SYLVESTER_MIN_STATES, _discretize, _Discretizer
 
 # Both paths are exact; they differ by rounding only (measured 2e-15 at 4 states, 5e-14 at 300).
 PATH_RTOL = 1e-11
@@ -22,7 +22,7 @@ def _stable_plant(rng: np.random.Generator, n: int, m: int, margin: float = 3.0)
     return LTISystem(A, rng.standard_normal((n, m)))
 
 
-@pytest.mark.parametrize("n, m, p", [(4, 1, 2), (30, 3, 5), (_SYLVESTER_MIN_STATES + 20, 4, 6)])
+@pytest.mark.parametrize("n, m, p", [(4, 1, 2), (30, 3, 5), (SYLVESTER_MIN_STATES + 20, 4, 6)])
 def test_measured_path_matches_the_full_record(n, m, p):
     rng = np.random.default_rng(n)
     plant = _stable_plant(rng, n, m)
@@ -50,7 +50,7 @@ def test_measured_path_without_exploration():
 
 def test_sylvester_discretization_matches_the_augmented_exponential():
     rng = np.random.default_rng(11)
-    n = _SYLVESTER_MIN_STATES + 4
+    n = SYLVESTER_MIN_STATES + 4
     plant = _stable_plant(rng, n, 3, margin=0.5)
     S, H, _ = design_exploration(3, band=(0.2, 30.0), n_per_input=5, seed=2).exosystem()
     BH = plant.B @ H
@@ -65,7 +65,7 @@ def test_sylvester_discretization_matches_the_augmented_exponential():
 
 def test_resonant_plant_falls_back_to_the_exponential():
     # Acl has eigenvalues +-1j exactly at the exploration frequency: no steady-state map exists.
-    n = _SYLVESTER_MIN_STATES
+    n = SYLVESTER_MIN_STATES
     A = -np.eye(n)
     A[:2, :2] = [[0.0, 1.0], [-1.0, 0.0]]
     B = np.zeros((n, 1))
