@@ -28,7 +28,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg as sla
 
 
 def newton_raphson(Y, types, V0, th0, P_spec, Q_spec, tol=1e-10, max_iter=30):
@@ -193,7 +192,3 @@ def check_k0(A, B, T, K0):
     """Largest real part of the full closed loop A - B K0 T (must be < 0)."""
     return float(np.max(np.linalg.eigvals(A - B @ K0 @ T).real))
 
-
-def slow_lqr(As, Bs, Q, R):
-    P = sla.solve_continuous_are(As, Bs, Q, R)
-    return np.linalg.solve(R, Bs.T @ P)

@@ -4,8 +4,8 @@ Data source: P. Kundur, *Power System Stability and Control*, McGraw-Hill, 1994,
 the system of M. Klein, G. J. Rogers and P. Kundur, "A fundamental study of inter-area oscillations in power
 systems", IEEE Trans. Power Systems 6(3), 914-921, 1991. Published values used here:
 
-* 11 buses, 20/230 kV, 60 Hz; system base 100 MVA. G1, G2 (buses 1, 2) in area 1, G3, G4 (buses 3, 11 side /
-  4, 10 side) in area 2.
+* 11 buses, 20/230 kV, 60 Hz; system base 100 MVA. G1, G2 (buses 1, 2; HV buses 5, 6) in area 1, G3, G4
+  (buses 3, 4; HV buses 11, 10) in area 2.
 * Generators 900 MVA: x'_d = 0.3 pu on the machine base (0.3/9 on 100 MVA), H = 6.5 s (G1, G2), 6.175 s (G3,
   G4); armature resistance neglected (classical model).
 * Step-up transformers 1-5, 2-6, 3-11, 4-10: j0.15 pu on 900 MVA (j0.15/9 on 100 MVA).
@@ -39,7 +39,6 @@ Run: ``python examples/plants/make_kundur.py [--force]`` (writes next to this sc
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -47,8 +46,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _classical import (  # noqa: E402
-    check_k0, coi_map, electrical_power, internal_emfs, linearize, newton_raphson, numeric_K, print_modes,
-    reduced_admittance, write_model,
+    check_k0,
+    coi_map,
+    electrical_power,
+    internal_emfs,
+    linearize,
+    newton_raphson,
+    numeric_K,
+    print_modes,
+    reduced_admittance,
+    write_model,
 )
 
 HERE = Path(__file__).resolve().parent
