@@ -9,6 +9,7 @@ LQR gain) is computed once, untimed.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ def sp_problem(plant: Any, learner: str, settings: Any = None) -> Problem:
     from sptoolbox.experiment import (
         LearningSettings,
         boundary_layer,
+        default_record,
         design_quiet_exploration,
         discard_window,
         exploration_band,
@@ -57,7 +59,9 @@ def sp_problem(plant: Any, learner: str, settings: Any = None) -> Problem:
     dim = s.n_slow if learner == "slow" else s.n_states
     unknowns = n_unknowns(dim, s.n_inputs)
     band = settings.band or exploration_band(plant, learner)
-    discard = discard_window(settings, boundary_layer(s.fast_bandwidth))
+    if settings.n_intervals is None:  # the record rule of the pipeline (run_learning)
+        settings = dataclasses.replace(settings, n_intervals=default_record(band, unknowns, settings.interval))
+    discard = discard_window(settings, boundary_layer(s.fast_decay_rate))
     n_record = record_length(settings, discard)
     cls = SlowStateADP if learner == "slow" else FullStateADP
     est_params = dict(Q=weights["Q"], R=weights["R"], K0=weights["K0"], tol=settings.tol,

@@ -42,7 +42,7 @@ def output_problem(plant: Any, settings: Any = None, observer_settings: Any = No
     observer = make_observer(A_hat, s.C, B_hat, observer_settings)
     design = observer.validate(n_inputs=s.n_inputs)
     K0q = output_behaviour_gain(full.A, full.B, s.C, d.K0, s.T)
-    discard = discard_window(settings, boundary_layer(s.fast_bandwidth, design.slowest_rate))
+    discard = discard_window(settings, boundary_layer(s.fast_decay_rate, design.slowest_rate))
     n_record = record_length(settings, discard)
 
     def run_simulation() -> Any:

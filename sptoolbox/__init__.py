@@ -54,7 +54,14 @@ _LAZY = {
 __all__ = sorted(_LAZY) + ["__version__"]
 
 
+#: The subpackages, reachable as attributes (``sptoolbox.learn``) and imported on first use, as scipy's are.
+_SUBPACKAGES = frozenset({"certify", "cli", "errors", "experiment", "learn", "models", "paper", "reference",
+                          "report", "sim", "study"})
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"{__name__}.{name}")
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'sptoolbox' has no attribute {name!r}")

@@ -4,7 +4,8 @@ Every exception subclasses both :class:`SptoolboxError` and a builtin
 (``ValueError`` for bad input, ``RuntimeError`` for a computation that failed),
 so callers can catch either. The CLI maps ``ValueError`` subclasses to exit
 status 2 ("bad input") and ``RuntimeError`` subclasses to exit status 1
-("the computation failed").
+("the computation failed"). The warnings (:class:`SptoolboxWarning` and its subclasses) say that a result
+was computed but should not be trusted as it stands; the CLI prints each as one ``warning:`` line.
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ __all__ = [
     "ComputationError",
     "ConvergenceError",
     "SolverError",
+    "SptoolboxWarning",
+    "UncertaintyWarning",
+    "WeakSeparationWarning",
 ]
 
 
@@ -86,3 +90,15 @@ class ConvergenceError(ComputationError):
 
 class SolverError(ComputationError):
     """A numerical solver (ARE, LMI, NLP) failed or returned an inaccurate answer."""
+
+
+class SptoolboxWarning(UserWarning):
+    """Base class of the toolbox's warnings: a result was computed, but read the message before trusting it."""
+
+
+class UncertaintyWarning(SptoolboxWarning):
+    """The data do not pin a learned gain down: its block-jackknife uncertainty is above the threshold."""
+
+
+class WeakSeparationWarning(SptoolboxWarning):
+    """The time scales are weakly separated (eps near or above 1): the reduced design has no O(eps) guarantee."""

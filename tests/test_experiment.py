@@ -60,10 +60,15 @@ def _plant(name: str) -> Any:
     return small_network() if name == "small" else load_model(name)
 
 
+#: Keys added to the summary since it was recorded (the gain's uncertainty; the band as designed and as drawn and
+#: the rule behind the defaults): additions only, every recorded key keeps its place and value.
+ADDED = {"uncertainty", "band_drawn", "band_designed", "rule"}
+
+
 def _same(before: Any, after: Any, path: str = "") -> None:
     """Key for key, in order; numbers to 1e-9 relative (the condition number: 1e-6, it varies run to run)."""
     if isinstance(before, dict):
-        assert isinstance(after, dict) and list(after) == list(before), path
+        assert isinstance(after, dict) and [k for k in after if k not in ADDED] == list(before), path
         for key in before:
             _same(before[key], after[key], f"{path}/{key}")
     elif isinstance(before, list):
@@ -92,7 +97,7 @@ def test_registry_reproduces_the_former_workflows(case):
     run = run_experiment(_plant(plant_name), learner, LearningSettings(n_intervals=n))
     after = run.to_dict()
     timings = after.pop("timings")
-    assert list(timings) == before["timing_keys"]
+    assert [k for k in timings if k != "uncertainty_s"] == before["timing_keys"]
     _same({k: v for k, v in before.items() if k != "timing_keys"}, after)
     dim, m = learner_spec(run.plant, learner).prepare(run.plant, LearningSettings(n_intervals=n), {}).dims
     assert after["unknowns"] == n_unknowns(dim, m)

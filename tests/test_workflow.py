@@ -100,5 +100,5 @@ def test_to_dict_has_the_documented_keys(chow_kokotovic):
     for key in ("K", "P", "iterations", "converged", "samples", "unknowns", "rank", "condition",
                 "exploration_time", "reference", "gap", "J_on_full", "certificate", "timings"):
         assert key in d
-    assert set(d["timings"]) == {"simulate_s", "learn_s"}
+    assert set(d["timings"]) == {"simulate_s", "learn_s", "uncertainty_s"}
     assert d["samples"] == 300  # the discard window is recorded on top of the requested intervals

@@ -246,6 +246,74 @@ def _band():
     return {"near_fast_K_rel": f"{100 * min(gaps):.0f}-{100 * max(gaps):.0f} %"}
 
 
+@group("plant_modes")
+def _plant_modes() -> dict[str, str]:
+    """The Kundur two-area and a three-area power system (examples/plants): defaults from the plant's modes."""
+    import warnings
+
+    from sptoolbox.errors import SptoolboxError
+    from sptoolbox.experiment import LearningSettings, run_learning
+    from sptoolbox.models import load_model
+
+    warnings.simplefilter("ignore")
+    kundur = load_model(str(ROOT / "examples/plants/kundur_two_area.json"))
+    three = load_model(str(ROOT / "examples/plants/three_area.json"))
+    s = kundur.system
+    w_slow = float(np.max(np.abs(np.linalg.eigvals(s.slow().A))))
+    old_band = (s.fast_bandwidth / 200, s.fast_bandwidth / 20)
+    old_discard = 10.0 / s.fast_bandwidth
+
+    last = {}
+
+    def runs(plant, seeds=range(4), **kw):
+        out = []
+        for seed in seeds:
+            try:
+                r = run_learning(plant, "slow", LearningSettings(seed=seed, **kw))
+                out.append((r.K_rel_gap, r.uncertainty.K_rel, r.stable))
+                last[plant.name] = r
+            except SptoolboxError as exc:
+                out.append((None, None, type(exc).__name__))
+        return out
+
+    def span(values, digits=1):
+        v = [100 * x for x in values]
+        return f"{min(v):.{digits}f}-{max(v):.{digits}f} %"
+
+    old = runs(kundur, band=old_band, discard=old_discard, n_intervals=2000)
+    new = runs(kundur)
+    run0 = last[kundur.name]  # the defaults' band, discard and record do not depend on the seed
+    new3 = runs(three)
+    run3 = last[three.name]
+    out = {
+        "eps": f"{s.eps:.3f}", "fast": f"{s.fast_bandwidth:.2f} rad/s", "decay": f"{s.fast_decay_rate:.2f} 1/s",
+        "w_slow": f"{w_slow:.2f} rad/s", "old_band": f"{old_band[0]:.3f}-{old_band[1]:.2f} rad/s",
+        "old_discard": f"{old_discard:.2f} s", "old_failed": f"{sum(g is None for g, _, _ in old)} of {len(old)}",
+        "band": f"{run0.settings.band[0]:.2f}-{run0.settings.band[1]:.2f} rad/s",
+        "discard": f"{run0.discard:.0f} s", "record": f"{run0.settings.n_intervals * run0.settings.interval:.0f} s",
+        "intervals": f"{run0.settings.n_intervals}",
+        "K_rel": span([g for g, _, _ in new]), "jk": span([u for _, u, _ in new]),
+        "stable": str(all(st is True for _, _, st in new)),
+        "three_eps": f"{three.system.eps:.3f}", "three_K_rel": span([g for g, _, _ in new3]),
+        "three_jk": span([u for _, u, _ in new3]), "three_discard": f"{10 / three.system.fast_decay_rate:.0f} s",
+        "three_record": f"{run3.settings.n_intervals * run3.settings.interval:.0f} s",
+    }
+    # The band's top against the gap to Kbar: 300 s of learning data after the 40 s discard, seeds 0-3 (intervals
+    # of 0.1 s: the integrals are exact, so the gains are those of 0.01 s intervals, at a tenth of the cost).
+    for key, hi in (("hi036", old_band[1]), ("hi1", 1.0), ("hi25", 2.5), ("hi_slow", w_slow), ("hi5", 5.0)):
+        gaps = [g for g, _, _ in runs(kundur, band=(hi / 10, hi), n_intervals=3000, interval=0.1)]
+        out[key] = "fails" if None in gaps else span(gaps)
+    # What the jackknife sees: an under-excited record (the old band, 300 s) and a band reaching toward the fast
+    # modes of the paper's plant (2-20 rad/s; a bias shared by every block).
+    low = runs(kundur, band=old_band, n_intervals=3000, interval=0.1, discard=60.0)
+    out["low_K_rel"] = span([g for g, _, _ in low], 0)
+    out["low_jk"] = span([u for _, u, _ in low], 0)
+    paper = runs(load_model("chow-kokotovic"), band=(2.0, 20.0))
+    out["bias_K_rel"] = span([g for g, _, _ in paper], 0)
+    out["bias_jk"] = span([u for _, u, _ in paper], 0)
+    return out
+
+
 @group("output")
 def _output():
     """Output feedback on chow-kokotovic-output with the defaults (run_output_learning), and its quick run."""

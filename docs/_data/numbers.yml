@@ -269,6 +269,35 @@ paper_plant:
   paper_K_dist: '0.89'
   paper_K_q_low: '0.079'
   paper_K_rel_gap: 23.7 %
+plant_modes:
+  K_rel: 0.6-1.5 %
+  band: 0.33-3.34 rad/s
+  bias_K_rel: 9-31 %
+  bias_jk: 2-11 %
+  decay: 0.25 1/s
+  discard: 40 s
+  eps: '0.465'
+  fast: 7.20 rad/s
+  hi036: 5.4-18.5 %
+  hi1: 0.3-2.2 %
+  hi25: 0.4-0.9 %
+  hi5: 1.0-1.4 %
+  hi_slow: 0.5-0.6 %
+  intervals: '6106'
+  jk: 0.6-0.9 %
+  low_K_rel: 5-19 %
+  low_jk: 5-17 %
+  old_band: 0.036-0.36 rad/s
+  old_discard: 1.39 s
+  old_failed: 4 of 4
+  record: 61 s
+  stable: 'True'
+  three_K_rel: 0.9-2.1 %
+  three_discard: 106 s
+  three_eps: '0.557'
+  three_jk: 1.0-1.5 %
+  three_record: 108 s
+  w_slow: 3.34 rad/s
 rank:
   band100: '950'
   band30: '387'

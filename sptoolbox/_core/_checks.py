@@ -27,6 +27,7 @@ __all__ = [
     "hurwitz_margin",
     "is_hurwitz",
     "is_hurwitz_eigenvalues",
+    "unstable_modes",
 ]
 
 HURWITZ_RTOL = 1e-9
@@ -73,6 +74,58 @@ def is_hurwitz_eigenvalues(eigenvalues: Any) -> tuple[bool, float]:
         return True, -np.inf
     margin = float(np.max(lam.real))
     return bool(margin < -HURWITZ_RTOL * max(1.0, float(np.max(np.abs(lam))))), margin
+
+
+def _fmt_eig(lam: complex) -> str:
+    re, im = float(lam.real), float(lam.imag)
+    if abs(im) <= 1e-12 * max(1.0, abs(re)):
+        return f"{re:.4g}"
+    return f"{re:.4g} +- {abs(im):.4g}j" if abs(re) > 1e-12 * abs(im) else f"+-{abs(im):.4g}j"
+
+
+def unstable_modes(eigenvalues: Any, scale: float | None = None, *, limit: int = 4) -> str:
+    """The eigenvalues that fail the Hurwitz test, in words: on the imaginary axis (undamped), or unstable.
+
+    A numerically zero real part (within ``HURWITZ_RTOL * max(1, scale)``, ``scale`` defaulting to the largest
+    modulus) is named as such: "2 on the imaginary axis (+-7.193j)", not "largest real part 9.9e-24".
+
+    Parameters
+    ----------
+    eigenvalues : array_like of shape (k,)
+    scale : float, optional
+        The matrix's scale (``||A||_1``) for the tolerance.
+    limit : int
+        At most this many eigenvalues listed per kind (conjugate pairs once).
+
+    Returns
+    -------
+    str
+        E.g. ``"4 eigenvalue(s) on the imaginary axis (+-7.193j, +-7.391j): undamped modes"``; empty when
+        every eigenvalue passes.
+    """
+    lam = np.asarray(eigenvalues, dtype=complex).ravel()
+    if lam.size == 0:
+        return ""
+    if scale is None:
+        scale = float(np.max(np.abs(lam)))
+    tol = HURWITZ_RTOL * max(1.0, float(scale))
+    axis = lam[np.abs(lam.real) < tol]
+    bad = lam[lam.real >= tol]
+
+    def listed(values: np.ndarray) -> str:
+        # One of each conjugate pair, slowest first.
+        values = np.unique(np.round(values[values.imag >= 0], 12))
+        values = values[np.argsort(np.abs(values))]
+        text = ", ".join(_fmt_eig(v) for v in values[:limit])
+        return text + (", ..." if values.size > limit else "")
+
+    parts = []
+    if axis.size:
+        parts.append(f"{axis.size} eigenvalue(s) on the imaginary axis ({listed(axis)}): undamped or integrating "
+                     "modes")
+    if bad.size:
+        parts.append(f"{bad.size} unstable eigenvalue(s) ({listed(bad)})")
+    return "; ".join(parts)
 
 
 def check_length(vector: np.ndarray, n: int, name: str = "x0") -> None:

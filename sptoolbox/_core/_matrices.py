@@ -127,7 +127,11 @@ def weight_matrix(value: Any, size: int, name: str, *, definite: bool, why: str 
     ndarray of shape (size, size)
         Symmetrized, read-only.
     """
-    if np.ndim(value) == 0:
+    try:
+        scalar = np.ndim(value) == 0
+    except ValueError:  # a ragged nested list: as_matrix names it in the toolbox's words
+        scalar = False
+    if scalar:
         if isinstance(value, str | bytes):
             raise ModelError(f"{name} must be a number or a matrix; found {value!r}")
         try:

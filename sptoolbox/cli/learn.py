@@ -30,8 +30,9 @@ DEMO_FIGURE = "sptoolbox-demo-convergence.png"  # the demo's figure when --figur
 
 
 def _add_experiment_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--samples", type=_positive_int, default=2000, metavar="N",
-                   help="learning intervals to record (default 2000)")
+    p.add_argument("--samples", type=_positive_int, default=None, metavar="N",
+                   help="learning intervals to record after the discard window (default: SP / LTI plants, enough "
+                   "for the band to resolve the unknowns and at least 2000; networks 2000)")
     p.add_argument("--interval", type=_positive_float, default=None, metavar="T",
                    help="learning interval in seconds (default 0.01 when simulating; with --data, the file's "
                    "interval or its sample spacing)")
@@ -40,8 +41,9 @@ def _add_experiment_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design (default 0)")
     p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
     p.add_argument("--band", type=_band, metavar="LO,HI",
-                   help="exploration band in rad/s (default: below the fast bandwidth for the slow learner, "
-                   "up to twice the fastest mode for the full learner)")
+                   help="exploration band in rad/s (default from the plant's modes: up to the slow modes and "
+                   "well below the fast ones for the slow learner, up to twice the fastest mode for the full "
+                   "learner; the rule and its numbers are in --json under exploration.rule)")
     p.add_argument("--noise", type=_nonneg_float, default=0.0, metavar="STD",
                    help="standard deviation of additive measurement noise (default 0)")
 
@@ -63,8 +65,8 @@ def register(sub: Any) -> None:
                    "rows of A known) or paper (A_hat 20 %% off in every block, B unknown)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
-                   help="seconds of initial data the learner drops (default: 10 slowest fast time constants "
-                   "when simulating, 0 with --data)")
+                   help="seconds of initial data the learner drops (default: 10 time constants of the slowest "
+                   "decaying fast mode, 10 / min |Re eig(A22)/eps|, when simulating; 0 with --data)")
     p.add_argument("--tol", type=_positive_float, default=1e-8,
                    help="relative stopping rule ||P_k - P_(k-1)|| < TOL max(1, ||P_k||) (default 1e-8)")
     p.add_argument("--max-iter", type=_positive_int, default=50, metavar="N",
@@ -183,8 +185,13 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         from .certify import certificate_dict
 
         t0 = time.perf_counter()
+        simple = data["certificate"]
         data["certificate"] = certificate_dict(plant, run.learner.K_, gain="slow" if args.learner == "output"
                                                else args.learner)
+        # The documented keys of the plain verdict stay, beside the certificate's own (a script reading
+        # certificate.max_real_pole must not break when --certify is added).
+        for key, value in simple.items():
+            data["certificate"].setdefault(key, value)
         data["timings"]["certify_s"] = time.perf_counter() - t0
     if args.json:
         print_json(data)
@@ -199,6 +206,12 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         ("regression residual", f"{_fmt(data['residual'], '.3g')} (relative, last iteration)"),
         ("learned K", fmt_matrix(data["K"])),
     ]
+    u = data.get("uncertainty")
+    if u is not None:
+        flag = "" if not u["failed"] and u["K_rel"] != "inf" and u["K_rel"] <= u["threshold"] else "  <- see warning"
+        rows.append(("uncertainty of K (data alone)",
+                     f"{_fmt(100 * u['K_rel'] if u['K_rel'] != 'inf' else 'inf', '.2g')} % (block jackknife over "
+                     f"{u['n_blocks']} blocks){flag}"))
     if run.reference_K is not None:
         rows += [
             (f"reference K ({data['reference']['what']})", fmt_matrix(data["reference"]["K"])),
@@ -251,6 +264,8 @@ def _design_plant(path: str, plant: Any) -> Any:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .._core._outputs import check_output
     from ..errors import ModelError
     from ..experiment import simulate_experiment
@@ -267,7 +282,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     traj, e, discard, _ = simulate_experiment(plant, args.learner, settings)
     s = plant.system
     path = traj.save(args.out, overwrite=args.force)
-    summary = {"out": str(path), "samples": int(traj.n_samples), "intervals": settings.n_intervals,
+    # The learning intervals after the discard window (the record rule may have chosen them).
+    intervals = int(round(traj.duration / settings.interval)) - int(np.ceil(discard / settings.interval - 1e-9))
+    summary = {"out": str(path), "samples": int(traj.n_samples), "intervals": intervals,
                "interval": settings.interval, "duration": float(traj.duration),
                "columns": {"y": 0 if traj.y is None else traj.y.shape[1],
                            "x": 0 if traj.x is None else traj.x.shape[1], "u": traj.u.shape[1]},

@@ -11,7 +11,7 @@ learner in the middle only ever receives the :class:`~sptoolbox.sim.Trajectory` 
 - the exploration design, :func:`design_quiet_exploration` (the excitation warning silenced: the learner's
   rank check is the precise test);
 - the discard window and the record length, :func:`boundary_layer`, :func:`discard_window`,
-  :func:`record_length`;
+  :func:`default_record`, :func:`record_length` (from the plant's modes: docs/theory/algorithm-1.md#plant-modes);
 - the verdict, :class:`Verdict` (every judge returns one; :class:`LearningRun` carries its fields).
 
 :func:`run_learning`, :func:`run_network_learning`, :func:`run_output_learning` and
@@ -61,8 +61,10 @@ from ._settings import LearningSettings, ObserverSettings, Prior
 from ._sp import LearnerKind, exploration_band, judge, learner_weights
 from ._spec import LearnerSpec, Setup
 from ._steps import (
+    DEFAULT_INTERVALS,
     boundary_layer,
     closed_loop_margin,
+    default_record,
     design_quiet_exploration,
     discard_window,
     n_unknowns,
@@ -71,6 +73,7 @@ from ._steps import (
 )
 
 __all__ = [
+    "DEFAULT_INTERVALS",
     "LEARNERS",
     "NETWORK_LEARNERS",
     "SPARSE_SIMULATION_STATES",
@@ -87,6 +90,7 @@ __all__ = [
     "Setup",
     "Verdict",
     "boundary_layer",
+    "default_record",
     "closed_loop_margin",
     "design_quiet_exploration",
     "discard_window",

@@ -208,7 +208,7 @@ def _prepare(learner: NetworkLearner) -> Any:
         n, m, _ = learner_dims(plant, learner)
         K0 = initial_gains(plant, learner)
         n_explore = net.n_inputs if learner == "full" else net.n_clusters * net.state_dim
-        return Setup(dims=(n, m), n_explore=n_explore, K0=K0, default_discard=boundary_layer(net.fast_bandwidth))
+        return Setup(dims=(n, m), n_explore=n_explore, K0=K0, default_discard=boundary_layer(net.fast_decay_rate))
 
     return prepare
 

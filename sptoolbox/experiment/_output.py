@@ -230,7 +230,7 @@ def _prepare_sp(plant: Plant, settings: LearningSettings, options: dict[str, Any
     parts = {"observer": observer, "A": full.A, "B": full.B, "C": C, "system": s, "T": s.T, "fast_map": s.G,
              "Q": d.Q, "R": d.R, "K0": K0, "average": s.T, "prior": observer_settings.describe()}
     return Setup(dims=(s.n_slow, s.n_inputs), n_explore=s.n_inputs, K0=K0q,
-                 default_discard=boundary_layer(s.fast_bandwidth, design.slowest_rate), parts=parts)
+                 default_discard=boundary_layer(s.fast_decay_rate, design.slowest_rate), parts=parts)
 
 
 def _band_sp(plant: Plant, setup: Setup, unknowns: int, duration: float) -> tuple[float, float]:
@@ -274,9 +274,9 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
         parts = {"observer": observer, "A": A, "B": Bin, "C": C, "system": LTISystem(A, Bin), "T": T_map,
                  "fast_map": None if learner == "full" else net.G.toarray(), "Q": Q, "R": R, "K0": K0_learn,
                  "average": net.T, "prior": prior}
-        fast_bandwidth = net.to_sp().system.fast_bandwidth
+        fast_decay_rate = net.to_sp().system.fast_decay_rate
         return Setup(dims=(T_map.shape[0], Bin.shape[1]), n_explore=Bin.shape[1], K0=K0q,
-                     default_discard=boundary_layer(fast_bandwidth, design.slowest_rate), parts=parts)
+                     default_discard=boundary_layer(fast_decay_rate, design.slowest_rate), parts=parts)
 
     return prepare
 

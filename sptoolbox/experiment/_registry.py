@@ -7,12 +7,15 @@ cluster membership; for output feedback, the observer's prior).
 
 from __future__ import annotations
 
+import dataclasses
 import time
+import warnings
 from typing import Any
 
 import numpy as np
 
-from ..errors import DataError, ModelError
+from ..errors import DataError, ModelError, RankError, SptoolboxWarning, UncertaintyWarning
+from ..learn import UNCERTAINTY_WARN, GainUncertainty
 from ..models import Design, NetworkPlant, Plant
 from ..sim import Trajectory
 from ._network import NETWORK_LEARNERS, NETWORK_SPECS, NetworkLearner
@@ -31,7 +34,14 @@ from ._sp import (
     transform,
 )
 from ._spec import Family, LearnerSpec, Setup
-from ._steps import design_quiet_exploration, discard_window, n_unknowns, record_length
+from ._steps import (
+    DEFAULT_INTERVALS,
+    RECORD_CYCLES,
+    design_quiet_exploration,
+    discard_window,
+    n_unknowns,
+    record_length,
+)
 
 __all__ = [
     "LEARNERS",
@@ -74,15 +84,33 @@ def learner_spec(plant: Any, learner: str) -> LearnerSpec:
 
 
 def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
-             setup: Setup) -> tuple[Trajectory, Any, float]:
-    """The shared front half: exploration design, discard window, record length, simulation."""
+             setup: Setup) -> tuple[Trajectory, Any, float, LearningSettings]:
+    """The shared front half: exploration design, discard window, record length, simulation.
+
+    Returns the settings with ``n_intervals`` resolved (the learner's record rule when it was None).
+    """
     unknowns = n_unknowns(*setup.dims)
-    duration = settings.n_intervals * settings.interval
-    band = settings.band or spec.band(plant, setup, unknowns, duration)
+    # Which defaults the plant's modes decide (their rule goes into the run's notes).
+    defaulted = {"band": settings.band is None, "discard": settings.discard is None,
+                 "record": settings.n_intervals is None}
+    setup.notes = {key: text for key, text in setup.notes.items() if defaulted.get(key, False)}
+    n_first = DEFAULT_INTERVALS if settings.n_intervals is None else settings.n_intervals
+    band = settings.band or spec.band(plant, setup, unknowns, n_first * settings.interval)
+    if settings.n_intervals is None:
+        rule = setup.record_rule
+        n = rule(band, unknowns, settings.interval) if rule is not None else DEFAULT_INTERVALS
+        settings = dataclasses.replace(settings, n_intervals=n)
+    settings = dataclasses.replace(settings, band=(float(band[0]), float(band[1])))
+    if setup.band_limit is not None and band[1] > setup.band_limit:
+        warnings.warn(
+            f"the exploration band reaches {band[1]:.4g} rad/s, above half the fast bandwidth "
+            f"({2 * setup.band_limit:.4g} rad/s): there the slow state no longer follows the slow model, so the "
+            "learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); "
+            "keep the band below the fast modes (the default does)", SptoolboxWarning, stacklevel=3)
     exploration = design_quiet_exploration(setup.n_explore, band, unknowns, settings)
     discard = discard_window(settings, setup.default_discard)
     traj = spec.simulate(plant, setup, exploration, record_length(settings, discard), settings)
-    return traj, exploration, discard
+    return traj, exploration, discard, settings
 
 
 def run_experiment(
@@ -122,17 +150,77 @@ def run_experiment(
     settings = settings or LearningSettings()
     t0 = time.perf_counter()
     setup = spec.prepare(plant, settings, options)
-    traj, exploration, discard = _explore(spec, plant, settings, setup)
+    traj, exploration, discard, settings = _explore(spec, plant, settings, setup)
     t1 = time.perf_counter()
-    est, observer = spec.fit(plant, setup, traj, settings, discard)
+    try:
+        est, observer = spec.fit(plant, setup, traj, settings, discard)
+    except RankError as exc:
+        # The learner sees only the data; the experiment knows the band and the plant's modes behind it.
+        unknowns = n_unknowns(*setup.dims)
+        seconds = RECORD_CYCLES * np.pi * unknowns / settings.band[1]
+        where = "set by the plant's modes" if "band" in setup.notes else "as given"
+        raise RankError(
+            f"{str(exc).splitlines()[0]}; here the band ends at {settings.band[1]:.4g} rad/s ({where}), so "
+            f"{unknowns} unknowns need about {seconds:.3g} s of learning data: "
+            f"--samples {int(np.ceil(seconds / settings.interval))} at --interval {settings.interval:g}"
+        ) from None
     t2 = time.perf_counter()
     verdict = spec.judge(plant, est.K_)
+    if verdict.stable is False:
+        warnings.warn(
+            f"the learned gain does not stabilize the full plant (largest real part of the closed loop "
+            f"{verdict.max_real_pole:.4g}): do not apply it; see the uncertainty and the settings that were used",
+            SptoolboxWarning, stacklevel=2)
+    uncertainty, seconds = gain_uncertainty(est, settings)
     common = dict(learner=est, learner_kind=spec.kind, trajectory=traj, plant=plant, settings=settings,
-                  exploration=exploration, discard=discard, **verdict.as_dict())
+                  exploration=exploration, discard=discard, uncertainty=uncertainty, notes=setup.notes,
+                  **verdict.as_dict())
     if observer is None:
-        return LearningRun(timings={"simulate_s": t1 - t0, "learn_s": t2 - t1}, **common)
-    timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
+        timings = {"simulate_s": t1 - t0, "learn_s": t2 - t1}
+    else:
+        timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
+    if uncertainty is not None:
+        timings["uncertainty_s"] = seconds
+    if observer is None:
+        return LearningRun(timings=timings, **common)
     return OutputLearningRun(timings=timings, observer=observer, **common)
+
+
+def gain_uncertainty(est: Any, settings: LearningSettings) -> tuple[GainUncertainty | None, float]:
+    """The learned gain's block-jackknife uncertainty, warned about when it is large; and its seconds.
+
+    Parameters
+    ----------
+    est : OffPolicyADP
+        A fitted learner.
+    settings : LearningSettings
+        ``uncertainty_blocks`` (None: skipped).
+
+    Returns
+    -------
+    uncertainty : GainUncertainty or None
+    seconds : float
+    """
+    if settings.uncertainty_blocks is None:
+        return None, 0.0
+    t0 = time.perf_counter()
+    u = est.uncertainty(n_blocks=settings.uncertainty_blocks)
+    seconds = time.perf_counter() - t0
+    if u.failed:
+        warnings.warn(
+            f"the learned gain is not supported by its own data: refitting without one block of the record failed "
+            f"({u.failed[0]}); lengthen the record (--samples), move the band toward the slow modes (--band) or "
+            "drop more of the start (--discard)", UncertaintyWarning, stacklevel=3)
+    elif u.K_rel > UNCERTAINTY_WARN:
+        worst = int(np.argmax(u.block_K_rel))
+        where = ("the first block (a transient left in? raise --discard)" if worst == 0 else
+                 f"block {worst} of {u.n_blocks}")
+        warnings.warn(
+            f"the data pin the learned gain only to {100 * u.K_rel:.2g} % (block jackknife over {u.n_blocks} "
+            f"blocks; above {100 * UNCERTAINTY_WARN:g} %; most sensitive to {where}): lengthen the record "
+            "(--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)",
+            UncertaintyWarning, stacklevel=3)
+    return u, seconds
 
 
 def simulate_experiment(
@@ -159,7 +247,7 @@ def simulate_experiment(
     settings = settings or LearningSettings()
     spec = LEARNERS[("sp", learner)]
     setup = spec.prepare(plant, settings, {})
-    traj, exploration, discard = _explore(spec, plant, settings, setup)
+    traj, exploration, discard, _ = _explore(spec, plant, settings, setup)
     return traj, exploration, discard, setup.parts["weights"]
 
 
@@ -353,6 +441,10 @@ def learn_from_data(
     est = make_sp_learner(learner, weights, settings, discard, interval).fit(trajectory)
     t1 = time.perf_counter()
     verdict = Verdict() if plant is None else judge_sp(plant, learner, est.K_)
+    uncertainty, seconds = gain_uncertainty(est, settings)
+    timings = {"simulate_s": 0.0, "learn_s": t1 - t0}
+    if uncertainty is not None:
+        timings["uncertainty_s"] = seconds
     return LearningRun(learner=est, learner_kind=learner, trajectory=trajectory, plant=plant,
-                       timings={"simulate_s": 0.0, "learn_s": t1 - t0}, settings=settings, discard=discard,
+                       timings=timings, settings=settings, discard=discard, uncertainty=uncertainty,
                        **verdict.as_dict())

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from .._core._json import json_number as _num
-from ..learn import OffPolicyADP
+from ..learn import GainUncertainty, OffPolicyADP
 from ..sim import Trajectory
 from ._settings import LearningSettings
 
@@ -94,6 +94,12 @@ class LearningRun:
         Seconds of initial data the learner dropped.
     extra : dict
         Further comparisons (e.g. ``structured``: the best decentralized gain for the full network cost).
+    uncertainty : GainUncertainty or None
+        What the data alone say about the gain (block jackknife, :meth:`~sptoolbox.learn.OffPolicyADP.
+        uncertainty`); None when ``settings.uncertainty_blocks`` is None.
+    notes : dict
+        How the defaults were chosen from the plant's modes (``band``, ``discard``, ``record``); empty when
+        every setting was given.
     """
 
     learner: OffPolicyADP
@@ -111,6 +117,8 @@ class LearningRun:
     exploration: Any = None
     discard: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
+    uncertainty: GainUncertainty | None = None
+    notes: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary; keys documented in docs/cli.md (``sptoolbox learn --json``)."""
@@ -150,10 +158,16 @@ class LearningRun:
             out["gains"] = [g.tolist() for g in L.gains_]
         if "structured" in self.extra:
             out["reference"]["structured"] = self.extra["structured"]
+        out["uncertainty"] = None if self.uncertainty is None else self.uncertainty.to_dict()
         if self.exploration is not None:
-            out["exploration"] = {"band": [float(b) for b in self.exploration.band],
+            drawn = [float(b) for b in self.exploration.band]
+            designed = None if self.settings is None else self.settings.band
+            out["exploration"] = {"band": drawn,  # kept: the range of the drawn frequencies, as before
+                                  "band_drawn": drawn,
+                                  "band_designed": None if designed is None else [float(b) for b in designed],
                                   "n_per_input": int(self.exploration.n_per_input),
-                                  "seed": None if self.settings is None else self.settings.seed}
+                                  "seed": None if self.settings is None else self.settings.seed,
+                                  "rule": dict(self.notes)}
         return out
 
 

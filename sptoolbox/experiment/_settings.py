@@ -18,8 +18,10 @@ class LearningSettings:
 
     Attributes
     ----------
-    n_intervals : int
-        Learning intervals the learner uses (``--samples``); the discard window is recorded on top.
+    n_intervals : int or None
+        Learning intervals the learner uses (``--samples``); the discard window is recorded on top. ``None``
+        (default): the learner's rule, for an SP / LTI plant :func:`~sptoolbox.experiment.default_record` (at
+        least 2,000, more when the band is low for the unknowns), else 2,000.
     interval : float
         Learning interval ``T`` in seconds (the paper uses 0.01 s).
     substeps : int
@@ -30,7 +32,8 @@ class LearningSettings:
         Exploration band in rad/s; ``None`` picks :func:`exploration_band`.
     discard : float or None
         Seconds of initial data the learner drops; ``None`` means ten slowest fast time constants
-        (``10 eps / min |eig(A22)|``), the boundary layer of paper Remark 2.
+        (``10 eps / min |Re eig(A22)|``: the decay, not the modulus, of the fast modes), the boundary layer of
+        paper Remark 2.
     noise_std : float
         Standard deviation of additive measurement noise on the recorded signal.
     tol, max_iter : float, int
@@ -38,9 +41,13 @@ class LearningSettings:
     workers : int
         Threads for the per-cluster iterations of the decentralized network learner (``n_jobs`` of
         :class:`~sptoolbox.learn.DecentralizedClusterADP`); the result does not depend on it.
+    uncertainty_blocks : int or None
+        Blocks of the block-jackknife uncertainty of the learned gain (:meth:`~sptoolbox.learn.OffPolicyADP.
+        uncertainty`), computed after learning and warned about (:class:`~sptoolbox.errors.UncertaintyWarning`)
+        when ``K_rel`` exceeds 3 %; ``None`` skips it (sweeps that judge against the model anyway).
     """
 
-    n_intervals: int = 2000
+    n_intervals: int | None = None
     interval: float = 0.01
     substeps: int = 10
     seed: int = 0
@@ -50,6 +57,7 @@ class LearningSettings:
     tol: float = 1e-8
     max_iter: int = 50
     workers: int = 1
+    uncertainty_blocks: int | None = 8
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,14 @@ from ..sim import Trajectory
 from ._run import Verdict
 from ._settings import LearningSettings
 from ._spec import LearnerSpec, Setup
-from ._steps import boundary_layer, closed_loop_margin, require_stabilizing
+from ._steps import (
+    DEFAULT_INTERVALS,
+    RECORD_CYCLES,
+    boundary_layer,
+    closed_loop_margin,
+    default_record,
+    require_stabilizing,
+)
 
 __all__ = ["LearnerKind", "exploration_band", "learner_weights", "judge", "SP_SPECS"]
 
@@ -38,6 +45,32 @@ def exploration_band(plant: Plant, learner: LearnerKind) -> tuple[float, float]:
         return lo, hi
     fastest = float(np.max(np.abs(np.linalg.eigvals(plant.system.full().A))))
     return lo, max(2.0 * fastest, 2.0 * hi)
+
+
+def default_notes(system: Any) -> dict[str, str]:
+    """How the defaults follow from the plant's modes, one line each (``exploration.rule`` of ``learn --json``).
+
+    Parameters
+    ----------
+    system : SingularlyPerturbedSystem
+
+    Returns
+    -------
+    dict
+        ``band``, ``discard`` and ``record``: the rule and the plant's numbers it used.
+    """
+    fast = system.fast_bandwidth
+    decay = system.fast_decay_rate
+    w_slow = float(np.max(np.abs(np.linalg.eigvals(system.slow().A))))
+    return {
+        "band": (f"top = max(min(fast / 20, 10 w_slow), min(w_slow, fast / 2)), bottom = top / 10, with the fast "
+                 f"modes' smallest modulus fast = {fast:.4g} rad/s and the slow model's largest w_slow = "
+                 f"{w_slow:.4g} rad/s"),
+        "discard": (f"10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = {decay:.4g} 1/s) = "
+                    f"{boundary_layer(decay):.4g} s"),
+        "record": (f"learning window >= {RECORD_CYCLES:g} pi unknowns / top of the band, and at least "
+                   f"{DEFAULT_INTERVALS} intervals"),
+    }
 
 
 def learner_weights(design: Design, learner: LearnerKind, n_slow: int) -> dict[str, Any]:
@@ -204,7 +237,9 @@ def _prepare(learner: LearnerKind) -> Any:
             weights = full_weights_in_x(weights, Tcal)
         dim = s.n_slow if learner == "slow" else s.n_states
         return Setup(dims=(dim, s.n_inputs), n_explore=s.n_inputs, K0=behaviour,
-                     default_discard=boundary_layer(s.fast_bandwidth), parts={"weights": weights, "Tcal": Tcal})
+                     default_discard=boundary_layer(s.fast_decay_rate), parts={"weights": weights, "Tcal": Tcal},
+                     record_rule=default_record, notes=default_notes(s),
+                     band_limit=0.5 * s.fast_bandwidth if learner == "slow" else None)
 
     return prepare
 

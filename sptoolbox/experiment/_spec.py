@@ -29,6 +29,15 @@ class Setup:
         Seconds dropped when ``settings.discard`` is None (:func:`~sptoolbox.experiment.boundary_layer`).
     parts : dict
         Learner-specific pieces for the later steps (weights, the observer, the coordinate change...).
+    record_rule : callable, optional
+        ``record_rule(band, unknowns, interval) -> n_intervals`` when ``settings.n_intervals`` is None
+        (:func:`~sptoolbox.experiment.default_record`); without one, :data:`DEFAULT_INTERVALS`.
+    notes : dict
+        How each default was chosen, for ``learn --json`` (``exploration.rule``): ``band``, ``discard``,
+        ``record``, each one line with the plant's numbers.
+    band_limit : float, optional
+        Highest band top (rad/s) the learner's data stay consistent with (a reduced learner: half the fast
+        bandwidth); a band above it is warned about.
     """
 
     dims: tuple[int, int]
@@ -36,6 +45,9 @@ class Setup:
     K0: np.ndarray
     default_discard: float
     parts: dict[str, Any] = field(default_factory=dict)
+    record_rule: Callable[[tuple[float, float], int, float], int] | None = None
+    notes: dict[str, str] = field(default_factory=dict)
+    band_limit: float | None = None
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .._core._checks import hurwitz_margin, is_hurwitz, is_hurwitz_eigenvalues
+from .._core._checks import hurwitz_margin, is_hurwitz, is_hurwitz_eigenvalues, unstable_modes
 from .._core._counts import n_unknowns
 from ..errors import AssumptionError
 
@@ -26,10 +26,18 @@ __all__ = [
     "boundary_layer",
     "discard_window",
     "record_length",
+    "default_record",
+    "DEFAULT_INTERVALS",
 ]
 
 #: Time constants of the boundary layer that the learner drops (paper Remark 2): ten.
 BOUNDARY_LAYER_TIME_CONSTANTS = 10.0
+#: Learning intervals when ``settings.n_intervals`` is None and the learner has no rule of its own (the paper's
+#: 2,000 intervals of 0.01 s), and the least the record rule of :func:`default_record` gives.
+DEFAULT_INTERVALS = 2000
+#: :func:`default_record`: the learning window holds ``RECORD_CYCLES * pi * unknowns / hi`` seconds, i.e. about
+#: ``RECORD_CYCLES / 2`` half-cycles of the band's top frequency per unknown.
+RECORD_CYCLES = 2.5
 
 
 def closed_loop_margin(
@@ -89,7 +97,13 @@ def require_stabilizing(
     """
     stable, margin = closed_loop_margin(A_cl, eigenvalues=eigenvalues)
     if not stable:
-        raise AssumptionError(message.format(margin=margin))
+        text = message.format(margin=margin)
+        lam = np.linalg.eigvals(A_cl) if eigenvalues is None else np.asarray(eigenvalues)
+        scale = None if A_cl is None else float(np.linalg.norm(A_cl, 1))
+        modes = unstable_modes(lam, scale)
+        if "imaginary axis" in modes:  # a real part of 1e-16 says nothing; name the undamped modes
+            text = f"{text} ({modes})"
+        raise AssumptionError(text)
     return margin
 
 
@@ -124,13 +138,14 @@ def design_quiet_exploration(
         return design_exploration(n_inputs, band=band, n_unknowns=unknowns, duration=duration, seed=settings.seed)
 
 
-def boundary_layer(fast_bandwidth: float, *observer_rates: float) -> float:
+def boundary_layer(fast_decay_rate: float, *observer_rates: float) -> float:
     """Default discard window: ten slowest fast time constants, or ten of the slowest observer pole if longer.
 
     Parameters
     ----------
-    fast_bandwidth : float
-        ``min |eig(A22)| / eps`` of the plant (rad/s).
+    fast_decay_rate : float
+        ``min |Re eig(A22)| / eps`` of the plant (1/s): the slowest decay of the fast modes, which for lightly
+        damped fast oscillations is far below their modulus (docs/theory/algorithm-1.md#plant-modes).
     *observer_rates : float
         ``min |Re eig(A_hat - G C)|`` of an observer whose transient must die out too.
 
@@ -139,7 +154,7 @@ def boundary_layer(fast_bandwidth: float, *observer_rates: float) -> float:
     float
         Seconds.
     """
-    return max(BOUNDARY_LAYER_TIME_CONSTANTS / rate for rate in (fast_bandwidth, *observer_rates))
+    return max(BOUNDARY_LAYER_TIME_CONSTANTS / rate for rate in (fast_decay_rate, *observer_rates))
 
 
 def discard_window(settings: Any, default: float) -> float:
@@ -153,3 +168,29 @@ def record_length(settings: Any, discard: float) -> int:
     The learner then keeps exactly ``n_intervals`` intervals after dropping ``discard`` seconds.
     """
     return settings.n_intervals + int(np.ceil(discard / settings.interval - 1e-9))
+
+
+def default_record(band: tuple[float, float], unknowns: int, interval: float) -> int:
+    """Default learning intervals: enough for the band to resolve the unknowns, at least :data:`DEFAULT_INTERVALS`.
+
+    Rank needs bandwidth: a record of ``D`` seconds of sinusoids below ``hi`` rad/s carries about ``hi D / pi``
+    independent samples per signal (docs/theory/algorithm-1.md#rank), so the window is
+    ``D = RECORD_CYCLES pi unknowns / hi`` (2.5 times the bare count, for conditioning). On the paper's plant
+    (5 unknowns, ``hi`` = 2.3 rad/s) this is 17 s and the 2,000 intervals of 0.01 s stand; on a two-area power
+    system (26 unknowns, ``hi`` = 3.3 rad/s) it is 61 s (docs/theory/algorithm-1.md#plant-modes).
+
+    Parameters
+    ----------
+    band : (float, float)
+        The exploration band in rad/s.
+    unknowns : int
+        Unknowns per Kleinman iteration (:func:`n_unknowns`).
+    interval : float
+        Learning interval in seconds.
+
+    Returns
+    -------
+    int
+    """
+    seconds = RECORD_CYCLES * np.pi * unknowns / float(band[1])
+    return max(DEFAULT_INTERVALS, int(np.ceil(seconds / interval - 1e-9)))

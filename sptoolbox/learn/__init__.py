@@ -20,12 +20,16 @@ from ._observer import ObserverDesign as ObserverDesign
 from ._observer import kalman_observer_gain as kalman_observer_gain
 from ._observer import observability_defect as observability_defect
 from ._output import OutputFeedbackADP as OutputFeedbackADP
+from ._uncertainty import UNCERTAINTY_WARN as UNCERTAINTY_WARN
+from ._uncertainty import GainUncertainty as GainUncertainty
+from ._uncertainty import jackknife_gain as jackknife_gain
 
 __all__ = [
     "ClusterADP",
     "DataMatrices",
     "DecentralizedClusterADP",
     "FullStateADP",
+    "GainUncertainty",
     "IterationRecord",
     "KleinmanResult",
     "NeuroAdaptiveObserver",
@@ -33,8 +37,10 @@ __all__ = [
     "OffPolicyADP",
     "OutputFeedbackADP",
     "SlowStateADP",
+    "UNCERTAINTY_WARN",
     "build_data_matrices",
     "cluster_averages",
+    "jackknife_gain",
     "kalman_observer_gain",
     "kleinman_offpolicy",
     "observability_defect",

@@ -13,11 +13,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from sptoolbox.errors import DataError
+from sptoolbox.errors import DataError, ModelError
 
 from ._base import Estimator, Interval, optional
 from ._data import as_signal, build_data_matrices
 from ._kleinman import IterationRecord, kleinman_offpolicy
+from ._uncertainty import GainUncertainty, jackknife_gain
 from ._weights import validate_weights
 
 __all__ = ["OffPolicyADP", "SlowStateADP", "FullStateADP"]
@@ -145,6 +146,31 @@ class OffPolicyADP(Estimator):
         """Condition number of the column-normalized ``[I_sym, I_yu]`` (computed on first access)."""
         return self._data.condition
 
+    def uncertainty(self, n_blocks: int = 8) -> GainUncertainty:
+        """How far the data let the learned gain be trusted: a block jackknife over the learning intervals.
+
+        Refits the gain ``n_blocks`` times from the same data, each time without one block of consecutive
+        intervals (warm-started at ``K_``, through the Gram matrix: no new pass over the data). Computed on
+        demand, since it costs a few refits. See :mod:`sptoolbox.learn._uncertainty` and
+        docs/theory/algorithm-1.md#uncertainty.
+
+        Parameters
+        ----------
+        n_blocks : int, default 8
+
+        Returns
+        -------
+        GainUncertainty
+            ``K_rel`` (jackknife standard error of ``K`` relative to ``||K||``), per-block values, refits that
+            failed; ``trustworthy`` is ``K_rel <= 0.03`` with every refit converged.
+        """
+        if isinstance(n_blocks, bool) or not isinstance(n_blocks, int | np.integer) or n_blocks < 2:
+            raise ModelError(f"n_blocks must be an integer >= 2; got {n_blocks!r}")
+        K = self.K_  # NotFittedError before fit
+        Q, R = self._weights
+        return jackknife_gain(self._data, Q, R, K, n_blocks=int(n_blocks), tol=float(self.tol),
+                              max_iter=int(self.max_iter))
+
     def _select_signal(self, trajectory: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
         """Return ``(t, signal, u, signal_name)`` of the trajectory fed to the core."""
         name = self._signal_attr
@@ -212,6 +238,7 @@ class OffPolicyADP(Estimator):
         self.unknowns_ = data.unknowns
         self.rank_ = data.rank
         self._data = data  # condition_ is computed from it on first access
+        self._weights = (Q, R)  # the validated weights, for uncertainty()
         self.exploration_time_ = data.exploration_time
         self.interval_ = data.interval
         self.residual_ = float(result.history[-1].relative_residual)

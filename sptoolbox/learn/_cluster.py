@@ -27,6 +27,7 @@ from ._adp import OffPolicyADP
 from ._base import Check, Interval, Options, optional
 from ._data import as_signal, build_data_matrices
 from ._kleinman import IterationRecord, kleinman_offpolicy
+from ._uncertainty import GainUncertainty, jackknife_gain
 from ._weights import validate_weights
 
 __all__ = ["ClusterADP", "DecentralizedClusterADP", "cluster_averages"]
@@ -339,6 +340,28 @@ class DecentralizedClusterADP(ClusterADP):
             return list(value)
         raise DimensionError(f"{name} must be a scalar, an (s, s) matrix, or a list of one per cluster")
 
+    def uncertainty(self, n_blocks: int = 8) -> GainUncertainty:
+        """The block-jackknife uncertainty of the block-diagonal gain: each cluster's, combined.
+
+        Each cluster's gain is refitted from its own data (:meth:`OffPolicyADP.uncertainty`); the standard
+        errors add in quadrature, ``K_rel = sqrt(sum_a se_a^2) / ||K||``, and the per-block values are the worst
+        cluster's.
+        """
+        if isinstance(n_blocks, bool) or not isinstance(n_blocks, int | np.integer) or n_blocks < 2:
+            raise ModelError(f"n_blocks must be an integer >= 2; got {n_blocks!r}")
+        gains = self.gains_  # NotFittedError before fit
+        parts = [jackknife_gain(data, Q, R, K, n_blocks=int(n_blocks), tol=float(self.tol),
+                                max_iter=int(self.max_iter))
+                 for data, (Q, R), K in zip(self._datas, self._cluster_weights, gains, strict=True)]
+        norm_K = float(np.linalg.norm(self.K_)) or 1.0
+        se = [p.K_rel * (float(np.linalg.norm(K)) or 1.0) for p, K in zip(parts, self.gains_, strict=True)]
+        failed = tuple(f"cluster {a} {msg}" for a, p in enumerate(parts) for msg in p.failed)
+        B = min(p.n_blocks for p in parts)
+        blocks = tuple(max(p.block_K_rel[b] for p in parts) for b in range(B))
+        return GainUncertainty(K_rel=float(np.sqrt(np.sum(np.square(se)))) / norm_K,
+                               K_rel_max=max(p.K_rel_max for p in parts), n_blocks=B, block_K_rel=blocks,
+                               failed=failed)
+
     def fit(self, trajectory: Any) -> DecentralizedClusterADP:
         """Learn ``K^alpha`` for every cluster from one trajectory (agent states ``x``, input ``u``).
 
@@ -357,7 +380,7 @@ class DecentralizedClusterADP(ClusterADP):
 
         threads = self._threads(r)
 
-        def fit_cluster(a: int) -> tuple[Any, Any]:
+        def fit_cluster(a: int) -> tuple[Any, Any, Any]:
             # Cluster a sees its own columns of y and u_tilde and its own weights only.
             cols = slice(a * s, (a + 1) * s)
             try:
@@ -371,7 +394,7 @@ class DecentralizedClusterADP(ClusterADP):
                                          raise_on_max_iter=bool(self.raise_on_max_iter))
             except ConvergenceError as exc:
                 raise ConvergenceError(f"cluster {a}: {exc}", exc.history) from None
-            return data, res
+            return data, res, (Q, R)
 
         if threads == 1:
             results = [fit_cluster(a) for a in range(r)]
@@ -381,8 +404,8 @@ class DecentralizedClusterADP(ClusterADP):
             # map returns in cluster order, so the first failing cluster (in order) is the one reported.
             with ThreadPoolExecutor(max_workers=threads) as pool:
                 results = list(pool.map(fit_cluster, range(r)))
-        gains, Ps, histories, iters, datas, conv = [], [], [], [], [], []
-        for a, (data, res) in enumerate(results):
+        gains, Ps, histories, iters, datas, conv, weights = [], [], [], [], [], [], []
+        for a, (data, res, QR) in enumerate(results):
             if not res.converged:
                 warnings.warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
                               "keeping its last iterate", RuntimeWarning, stacklevel=2)
@@ -392,6 +415,7 @@ class DecentralizedClusterADP(ClusterADP):
             iters.append(res.n_iter)
             datas.append(data)
             conv.append(res.converged)
+            weights.append(QR)
         self.gains_ = gains
         self.K_ = scipy.linalg.block_diag(*gains)
         self.P_ = scipy.linalg.block_diag(*Ps)
@@ -403,6 +427,7 @@ class DecentralizedClusterADP(ClusterADP):
         self.unknowns_ = datas[0].unknowns
         self.rank_ = min(d.rank for d in datas)
         self._datas = datas
+        self._cluster_weights = weights
         self.exploration_time_ = datas[0].exploration_time
         self.interval_ = datas[0].interval
         # The worst cluster's final relative residual (each cluster's is in its history_).

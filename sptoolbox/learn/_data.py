@@ -467,11 +467,14 @@ def build_data_matrices(
                 f"exciting exploration e(t) to the input"
             )
         elif span_dims < unknowns:
+            # The duration first: the learner cannot see how far the fast modes let the band rise (for the slow
+            # learner it must stay below them), so more bandwidth is only the second way out.
             hint = (
                 f"the exploration input spans roughly bandwidth x duration / pi = {band:.3g} rad/s x "
-                f"{duration:g} s / pi = {span_dims:.0f} dimensions: raise the bandwidth (more exploration "
-                f"frequencies, spread up to about {unknowns * np.pi / duration:.3g} rad/s)"
-                + (f" or the duration (to about {unknowns * np.pi / band:.3g} s)" if band > 0 else "")
+                f"{duration:g} s / pi = {span_dims:.0f} dimensions: "
+                + (f"lengthen the record (to about {unknowns * np.pi / band:.3g} s) or, where the fast modes leave "
+                   "room, raise the bandwidth" if band > 0 else "raise the bandwidth")
+                + f" (more exploration frequencies, spread up to about {unknowns * np.pi / duration:.3g} rad/s)"
             )
         else:
             hint = (

@@ -222,7 +222,7 @@ class OutputFeedbackADP(OffPolicyADP):
             raise failure from None
 
         for name in ("K_", "P_", "history_", "n_iter_", "converged_", "n_samples_", "unknowns_", "rank_",
-                     "exploration_time_", "interval_", "residual_", "_data"):
+                     "exploration_time_", "interval_", "residual_", "_data", "_weights"):
             setattr(self, name, getattr(inner, name))
         self.observer_ = observer
         self.x_hat_ = x_hat

@@ -446,6 +446,20 @@ class ClusteredNetwork:
         mu = float(self.laplacian_eigenvalues[r])
         return float(np.min(np.abs(np.linalg.eigvals(self.F) - mu)))
 
+    @functools.cached_property
+    def fast_decay_rate(self) -> float:
+        """Slowest decay of the fast modes in 1/s: ``min |Re(eig(F) - mu_(r+1))|``.
+
+        As :attr:`fast_bandwidth`, but the real part: the two differ when ``F`` oscillates (``F = rot(w)``
+        gives fast modes ``-mu_k +- j w``, decaying at ``mu_k`` whatever ``w``). The boundary layer lasts as long
+        as this decay.
+        """
+        r = self.n_clusters
+        if r >= self.n_agents:
+            raise ModelError("every cluster has one agent: there are no fast states and no fast decay rate")
+        mu = float(self.laplacian_eigenvalues[r])
+        return float(np.min(np.abs((np.linalg.eigvals(self.F) - mu).real)))
+
     @property
     def is_connected(self) -> bool:
         """Whether the whole graph is connected (the paper assumes so; not required here)."""

@@ -21,14 +21,16 @@ def decompose(
     G: Any = None,
     C: Any = None,
     eps: float | None = None,
-    min_gap: float = 2.0,
+    min_gap: float | None = None,
 ) -> SPDecomposition:
     """Split a generic LTI plant into slow and fast parts.
 
     Without ``T``, the slow subspace is the invariant subspace of the ``n_slow`` eigenvalues of
     smallest modulus, computed by an ordered real Schur form ``A = Z S Z'``: ``T = Z1'`` and
     ``G = Z2'`` (orthonormal rows), so ``A21 = 0`` and the slow eigenvalues are exact. With ``T``
-    (e.g. cluster averages), ``G`` defaults to an orthonormal basis of the complement.
+    (e.g. cluster averages, an area's centre-of-inertia angle and speed), ``G`` defaults to an orthonormal basis of
+    the complement, and ``eps`` (unless given) is the slow model's largest eigenvalue modulus over the fast
+    block's smallest.
 
     Parameters
     ----------
@@ -44,9 +46,11 @@ def decompose(
         Output matrix in the original coordinates.
     eps : float, optional
         Use this eps instead of the eigenvalue-ratio estimate.
-    min_gap : float
-        Smallest acceptable ``|lambda_(r+1)| / |lambda_r|``; below it there is no time-scale
-        separation at ``n_slow`` and the split is refused.
+    min_gap : float, optional
+        Without ``T``: the smallest acceptable ``|lambda_(r+1)| / |lambda_r|`` (default 2); below it there is no
+        time-scale separation at ``n_slow`` and the split is refused. With ``T``: the smallest acceptable ratio of
+        the fast block's slowest mode to the slow model's fastest (default 1.5); a split that inverts the time
+        scales or separates them less is refused with both figures.
 
     Returns
     -------
@@ -56,6 +60,13 @@ def decompose(
     ------
     ModelError
         No eigenvalue gap at ``n_slow``, or ``T``/``G`` do not form an invertible map.
+    AssumptionError
+        With ``T``: the fast block is not Hurwitz, or not ``min_gap`` times faster than the slow model.
+
+    Warns
+    -----
+    WeakSeparationWarning
+        eps >= 0.5: the reduced design has no O(eps) guarantee (docs/theory/singular-perturbation.md#generic-lti).
 
     Examples
     --------

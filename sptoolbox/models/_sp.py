@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .._core._checks import hurwitz_margin, is_hurwitz
+from .._core._checks import hurwitz_margin, is_hurwitz, unstable_modes
 from ..errors import AssumptionError, ModelError
 from ._checks import as_matrix, check_eps, check_shape, check_square
 from ._lti import LTISystem
@@ -83,9 +83,11 @@ class SingularlyPerturbedSystem:
         eps = check_eps(self.eps)
         margin = hurwitz_margin(A22)
         if not is_hurwitz(A22, margin):
+            modes = unstable_modes(np.linalg.eigvals(A22), float(np.linalg.norm(A22, 1)))
             raise AssumptionError(
-                f"A22 is not Hurwitz (largest real part of its eigenvalues is {margin:.6g}): "
-                "Assumption 2 fails, so the fast subsystem is not stable and no slow model exists"
+                f"A22 is not Hurwitz ({modes}): Assumption 2 fails, so the fast subsystem is not stable and no "
+                "slow model exists; damp the fast modes (e.g. the machines' damping in a swing model) or choose "
+                "other slow states"
             )
         for name, val in (("A11", A11), ("A12", A12), ("A21", A21), ("A22", A22), ("B1", B1), ("B2", B2)):
             object.__setattr__(self, name, val)
@@ -130,6 +132,16 @@ class SingularlyPerturbedSystem:
     def fast_bandwidth(self) -> float:
         """Slowest fast rate ``min |eig(A22)| / eps`` in rad/s (original time)."""
         return float(np.min(np.abs(np.linalg.eigvals(self.A22)))) / self.eps
+
+    @property
+    def fast_decay_rate(self) -> float:
+        """Slowest decay of the fast modes ``min |Re eig(A22)| / eps`` in 1/s (original time).
+
+        Equal to :attr:`fast_bandwidth` when the fast modes are real; far below it when they are lightly damped
+        oscillations (a power system's local swing modes: 7.2 rad/s, decaying at 0.25 1/s). The boundary layer
+        lasts as long as the slowest of these decays, not the slowest modulus.
+        """
+        return float(np.min(np.abs(np.linalg.eigvals(self.A22).real))) / self.eps
 
     # models ---------------------------------------------------------------
     def full(self) -> LTISystem:
@@ -185,7 +197,7 @@ class SingularlyPerturbedSystem:
         G: Any = None,
         C: Any = None,
         eps: float | None = None,
-        min_gap: float = 2.0,
+        min_gap: float | None = None,
     ) -> SPDecomposition:
         """Split a generic LTI plant by its slow and fast invariant subspaces (or a given ``T``).
 
@@ -237,9 +249,10 @@ class SPDecomposition:
     eps : float
         The eps used to scale the fast block (estimated unless given).
     eps_estimate : float
-        ``|lambda_r| / |lambda_(r+1)|`` with eigenvalues sorted by modulus.
+        ``|lambda_r| / |lambda_(r+1)|`` with eigenvalues sorted by modulus; with a given ``T``, the slow
+        model's largest eigenvalue modulus over the fast block's smallest.
     gap : float
-        ``|lambda_(r+1)| / |lambda_r|`` (``inf`` when the slow eigenvalues are all zero).
+        ``1 / eps_estimate`` (``inf`` when the slow eigenvalues are all zero).
     slow_eigenvalues, fast_eigenvalues : ndarray
         Eigenvalues of ``A`` assigned to each subspace.
     """

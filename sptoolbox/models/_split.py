@@ -7,16 +7,26 @@ imports the other's caller. See docs/theory/singular-perturbation.md#generic-lti
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import DimensionError, ModelError
+from .._core._checks import is_hurwitz, unstable_modes
+from ..errors import AssumptionError, DimensionError, ModelError, WeakSeparationWarning
 from ._checks import as_matrix, check_eps, check_shape
 from ._lti import LTISystem, from_statespace
 
-__all__ = ["Split", "as_lti", "split_coordinates"]
+__all__ = ["Split", "WEAK_EPS", "as_lti", "split_coordinates"]
+
+#: From this eps on (the slow model's fastest rate over the fast block's slowest), a split warns
+#: (:class:`~sptoolbox.errors.WeakSeparationWarning`): the reduced design then has no O(eps) guarantee.
+WEAK_EPS = 0.5
+#: Default ``min_gap``: a searched split (``n_slow``) needs the eigenvalue moduli to jump by 2 at ``n_slow``; a
+#: given ``T`` needs its fast block 1.5 times faster than its slow model (eps <= 2/3).
+MIN_GAP_SEARCH = 2.0
+MIN_GAP_GIVEN = 1.5
 
 
 class Split(NamedTuple):
@@ -37,6 +47,35 @@ class Split(NamedTuple):
     fast_eigenvalues: np.ndarray
 
 
+def _given_split_rates(Ah: np.ndarray, r: int, *, min_gap: float) -> tuple[float, float]:
+    """``(w_slow, w_fast)`` of a given split: the slow model's largest and the fast block's smallest modulus.
+
+    Raises
+    ------
+    AssumptionError
+        The fast block is not Hurwitz (named modes), or it is not ``min_gap`` times faster than the slow model.
+    """
+    A22 = Ah[r:, r:]
+    lam_fast = np.linalg.eigvals(A22)
+    if not is_hurwitz(A22):
+        raise AssumptionError(
+            f"the fast block of the split given by T is not Hurwitz ({unstable_modes(lam_fast)}): Assumption 2 "
+            "fails for these slow states; damp the fast modes or choose T again"
+        )
+    lam_slow = np.linalg.eigvals(Ah[:r, :r] - Ah[:r, r:] @ np.linalg.solve(A22, Ah[r:, :r]))
+    w_slow = float(np.max(np.abs(lam_slow)))
+    w_fast = float(np.min(np.abs(lam_fast)))
+    if w_slow > 0 and not w_fast >= min_gap * w_slow:
+        inverted = "inverts the time scales" if w_fast < w_slow else "does not separate the time scales"
+        raise AssumptionError(
+            f"the split given by T {inverted}: its fast block's slowest mode is {w_fast:.4g} rad/s and the slow "
+            f"model's fastest {w_slow:.4g} rad/s (ratio {w_fast / w_slow:.3g}, need >= min_gap = {min_gap:g}); "
+            "choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a "
+            "weaker split"
+        )
+    return w_slow, w_fast
+
+
 def as_lti(A: Any, B: Any, C: Any) -> LTISystem:
     """``A`` as an :class:`LTISystem`: an LTISystem, a python-control ``StateSpace``, or a matrix with ``B``."""
     if isinstance(A, LTISystem):
@@ -55,9 +94,15 @@ def split_coordinates(
     T: Any,
     G: Any,
     eps: float | None,
-    min_gap: float,
+    min_gap: float | None,
 ) -> Split:
     """The split of ``lti`` as :func:`sptoolbox.models.decompose` documents it (same parameters)."""
+    if min_gap is None:
+        min_gap = MIN_GAP_SEARCH if T is None else MIN_GAP_GIVEN
+    if isinstance(min_gap, bool) or not isinstance(min_gap, int | float | np.integer | np.floating) or not (
+        np.isfinite(min_gap) and min_gap > 0
+    ):
+        raise ModelError(f"min_gap must be a number > 0; found {min_gap!r}")
     A_, B_, C_ = lti.A, lti.B, lti.C
     n = lti.n_states
     lam = np.linalg.eigvals(A_)
@@ -94,25 +139,35 @@ def split_coordinates(
         else:
             G_ = as_matrix(G, "G")
             check_shape(G_, (n - r, n), "G", "n - r rows, one column per state")
-        lo, hi = mods[r - 1], mods[r]
-        gap = np.inf if lo == 0 else hi / lo
     Tcal = np.vstack([T_, G_])
     if np.linalg.cond(Tcal) > 1e12:
         raise DimensionError(
             "[T; G] is singular (condition > 1e12): T and G must together span the state space"
         )
+    Tinv = np.linalg.inv(Tcal)
+    Ah = Tcal @ A_ @ Tinv
+    if T is not None:
+        # A given T is checked like a searched split: the block it calls fast must be faster than the slow model
+        # it leaves, by min_gap; eps is their ratio, not that of two eigenvalues of A that T may not separate.
+        lo, hi = _given_split_rates(Ah, r, min_gap=min_gap)
+        gap = np.inf if lo == 0 else hi / lo
     eps_estimate = float(lo / hi) if hi > 0 else np.inf
     if eps is None:
         # All-zero slow eigenvalues give no ratio: put the fast rates at unit modulus instead.
         eps_used = eps_estimate if lo > 0 else float(1.0 / hi)
     else:
         eps_used = check_eps(eps)
-    Tinv = np.linalg.inv(Tcal)
     order = np.argsort(np.abs(lam), kind="stable")
+    if not eps_used < WEAK_EPS:
+        warnings.warn(
+            f"eps = {eps_used:.3g} (the slow model's fastest mode over the fast block's slowest): the time scales "
+            f"are weakly separated (eps >= {WEAK_EPS:g}), so the reduced design has no O(eps) guarantee; check the "
+            "learned gain on the full plant (sptoolbox certify) and its uncertainty",
+            WeakSeparationWarning, stacklevel=4)
     return Split(
         T=T_,
         G=G_,
-        Ah=Tcal @ A_ @ Tinv,
+        Ah=Ah,
         Bh=Tcal @ B_,
         Ch=None if C_ is None else C_ @ Tinv,
         eps=eps_used,

@@ -280,13 +280,21 @@ def design_exploration(
 
 
 def default_band(
-    system: SingularlyPerturbedSystem | ClusteredNetwork, *, fast_ratio: float = 20.0, slow_ratio: float = 10.0
+    system: SingularlyPerturbedSystem | ClusteredNetwork,
+    *,
+    fast_ratio: float = 20.0,
+    slow_ratio: float = 10.0,
+    weak_ratio: float = 2.0,
 ) -> tuple[float, float]:
     """Exploration band for the reduced (slow-state) design of a singularly perturbed plant or a clustered network.
 
-    Rule: ``hi = min(fast_bandwidth / fast_ratio, slow_ratio * w_slow)`` and ``lo = hi / 10``, where
-    ``fast_bandwidth = min |eig(A22)| / eps`` and ``w_slow = max |eig(As)|`` with
-    ``As = A11 - A12 A22^-1 A21`` (the cap is skipped when ``As`` has only zero eigenvalues).
+    Rule: ``hi = max(min(fast_bandwidth / fast_ratio, slow_ratio * w_slow), min(w_slow, fast_bandwidth /
+    weak_ratio))`` and ``lo = hi / 10``, where ``fast_bandwidth = min |eig(A22)| / eps`` and
+    ``w_slow = max |eig(As)|`` with ``As = A11 - A12 A22^-1 A21`` (the slow cap is skipped when ``As`` has only
+    zero eigenvalues). With a clear separation (``fast_bandwidth >= fast_ratio * w_slow``, the paper's plants) the
+    second term never wins and the band is the first; on a weakly separated plant (a power system's inter-area
+    modes at 3.3 rad/s and local modes at 7.2 rad/s) the first term would end the band far below the slow modes,
+    so the band reaches up to the slow modes instead, or half-way to the fast ones when they are closer.
 
     Why: the slow state obeys the reduced model only up to O(eps) once the fast states sit on the slow
     manifold, and that approximation degrades as the excitation approaches the fast bandwidth: a band reaching
@@ -294,11 +302,15 @@ def default_band(
     (docs/theory/algorithm-1.md#exploration-band). A factor of 20 below keeps the fast states quasi-static.
     The slow cap keeps a tiny ``eps`` from pushing the band to frequencies where the slow states barely
     respond (their amplitude falls like ``1 / w``), which would waste excitation and hurt the conditioning of
-    the data matrices.
+    the data matrices. The other way round, a band that ends well below the slow modes leaves them unexcited: the
+    slow state then follows the input quasi-statically, the data matrices are ill-conditioned, and a small
+    fast-mode residue is amplified into a gain tens of percent off (measured on a two-area power system in
+    docs/theory/algorithm-1.md#plant-modes, with the table of bands tried).
 
     For a :class:`~sptoolbox.models.ClusteredNetwork` the same rule uses its spectrum, which needs no dense SP
     form: ``fast_bandwidth`` is :attr:`ClusteredNetwork.fast_bandwidth` and ``w_slow`` the largest modulus of its
-    slow eigenvalues (both equal to the SP form's up to O(eps^2) and O(eps)).
+    slow eigenvalues (both equal to the SP form's up to O(eps^2) and O(eps)); the weak-separation term does not
+    apply there (the network experiments raise the band for the rank themselves, up to ``fast / 2``).
 
     Parameters
     ----------
@@ -307,6 +319,8 @@ def default_band(
         How far below the fast bandwidth the band must end.
     slow_ratio : float, default 10.0
         How far above the fastest slow eigenvalue the band may reach.
+    weak_ratio : float, default 2.0
+        On a weakly separated plant, how far below the fast bandwidth the band must still end.
 
     Returns
     -------
@@ -319,20 +333,27 @@ def default_band(
     well above the fast modes, because its many more unknowns need ``hi * duration / pi`` of that order
     (docs/theory/algorithm-1.md#rank).
     """
-    if not (fast_ratio > 0 and slow_ratio > 0):
-        raise ModelError(f"fast_ratio and slow_ratio must be positive; got {fast_ratio!r}, {slow_ratio!r}")
+    if not (fast_ratio > 0 and slow_ratio > 0 and weak_ratio > 0):
+        raise ModelError(
+            f"fast_ratio, slow_ratio and weak_ratio must be positive; got {fast_ratio!r}, {slow_ratio!r}, "
+            f"{weak_ratio!r}"
+        )
     if isinstance(system, ClusteredNetwork):
-        hi = system.fast_bandwidth / fast_ratio
+        fast = system.fast_bandwidth
         w_slow = float(np.max(np.abs(system.slow_eigenvalues())))
     elif isinstance(system, SingularlyPerturbedSystem):
-        hi = system.fast_bandwidth / fast_ratio
+        fast = system.fast_bandwidth
         w_slow = float(np.max(np.abs(np.linalg.eigvals(system.slow().A))))
     else:
         raise ModelError(
             f"default_band needs a SingularlyPerturbedSystem or a ClusteredNetwork; got {type(system).__name__}"
         )
+    hi = fast / fast_ratio
     if w_slow > 0:
         hi = min(hi, slow_ratio * w_slow)
+        if isinstance(system, SingularlyPerturbedSystem):
+            # A network's band has its own weak-separation rule, for the rank (network_band: up to fast / 2).
+            hi = max(hi, min(w_slow, fast / weak_ratio))
     return hi / 10.0, hi
 
 

@@ -249,12 +249,20 @@ def _check_learner(learner: str) -> None:
 
 
 def _settings(settings: Any) -> Any:
-    from ..experiment import LearningSettings
+    """The sweep's settings: a record of fixed length and no jackknife unless asked for.
+
+    A sweep compares its points, so it holds the record fixed across them (2,000 intervals unless
+    ``settings.n_intervals`` is given) instead of letting each plant's modes choose it; every row is judged
+    against the model, so the per-gain jackknife (``uncertainty_blocks``) is skipped unless set.
+    """
+    from ..experiment import DEFAULT_INTERVALS, LearningSettings
 
     if settings is None:
-        return LearningSettings()
+        settings = LearningSettings(uncertainty_blocks=None)
     if not isinstance(settings, LearningSettings):
         raise StudyError(f"settings must be a LearningSettings; got {type(settings).__name__}")
+    if settings.n_intervals is None:
+        settings = dataclasses.replace(settings, n_intervals=DEFAULT_INTERVALS)
     return settings
 
 
