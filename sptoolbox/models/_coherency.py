@@ -7,10 +7,15 @@ one cluster have (nearly) equal rows of ``V``. Chow's grouping picks ``r`` refer
 elimination with complete pivoting on ``V``, forms ``Lg = V V1^-1`` (``V1`` the reference rows) and puts each agent
 in the column where its row of ``Lg`` is largest. k-means on the rows of ``V`` (started from Chow's grouping) is the
 alternative.
+
+An asymmetric Laplacian-like matrix (lossy or inertia-weighted couplings, a partly one-way graph) is clustered
+through the Laplacian of its averaged weights, with a warning, up to ``||Lap - Lap'||_F / ||Lap||_F = 0.5``, and
+refused above. The Notes of :func:`identify_clusters` give the measurements behind the limit.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +26,10 @@ from ..errors import AssumptionError, DimensionError, ModelError
 from ._network import ClusteredNetwork, smallest_laplacian_eigenpairs
 
 __all__ = ["CoherencyResult", "identify_clusters"]
+
+#: Largest ``||Lap - Lap'||_F / ||Lap||_F`` clustered through the symmetric part (with a warning); above it,
+#: refused. See the Notes of :func:`identify_clusters` for the measurements behind it.
+ASYMMETRY_LIMIT = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +65,9 @@ class CoherencyResult:
         The coupling-ratio eps of the grouping (``inf`` when a group is not internally connected).
     network : ClusteredNetwork or None
         The network with the found clusters (``None`` when a group is not internally connected).
+    asymmetry : float
+        ``||Lap - Lap'||_F / ||Lap||_F`` of the given matrix: 0 for a symmetric one; otherwise the eigenvalues,
+        eigenvectors, eps and network above are those of its symmetric part (see :func:`identify_clusters`).
     """
 
     clusters: tuple[tuple[int, ...], ...]
@@ -71,6 +83,7 @@ class CoherencyResult:
     eps_spectral: float
     eps_coupling: float
     network: ClusteredNetwork | None
+    asymmetry: float = 0.0
 
     def same_partition(self, clusters: Any) -> bool:
         """Whether ``clusters`` (lists of agents, any order) is the same partition as the one found."""
@@ -112,9 +125,20 @@ def _kmeans(X: np.ndarray, labels: np.ndarray, r: int, max_iter: int = 100) -> n
     return labels
 
 
-def _as_laplacian(graph: Any) -> tuple[sp.csr_array, ClusteredNetwork | None]:
+def _frobenius(A: sp.csr_array) -> float:
+    return float(np.sqrt(np.sum(np.asarray(A.data) ** 2)))
+
+
+def _as_laplacian(graph: Any) -> tuple[sp.csr_array, ClusteredNetwork | None, float]:
+    """The symmetric Laplacian to cluster, the network if one was given, and the asymmetry of the given matrix.
+
+    The asymmetry is ``||Lap - Lap'||_F / ||Lap||_F``, 0 for symmetric input (returned as it is). A Laplacian-like
+    matrix with zero row sums and non-negative weights ``w_ij = -Lap[i, j]`` that is asymmetric up to
+    ``ASYMMETRY_LIMIT`` is replaced by its symmetric part ``(Lap + Lap') / 2`` with the diagonal reset so rows
+    sum to zero: the Laplacian of the averaged weights ``(w_ij + w_ji) / 2``.
+    """
     if isinstance(graph, ClusteredNetwork):
-        return graph.Lap, graph
+        return graph.Lap, graph, 0.0
     Lap = sp.csr_array(graph, dtype=float) if sp.issparse(graph) else sp.csr_array(np.asarray(graph, dtype=float))
     if Lap.ndim != 2 or Lap.shape[0] != Lap.shape[1]:
         raise DimensionError(f"Lap must be a square n x n Laplacian; found shape {Lap.shape}")
@@ -122,22 +146,36 @@ def _as_laplacian(graph: Any) -> tuple[sp.csr_array, ClusteredNetwork | None]:
         raise ModelError("Lap has a non-finite entry (NaN or inf)")
     scale = max(1.0, float(np.abs(Lap.data).max(initial=0.0)))
     asym = abs(Lap - Lap.T)
-    if asym.nnz and asym.max() > 1e-10 * scale:
-        raise ModelError("Lap must be symmetric (an undirected network)")
-    off = sp.triu(Lap, k=1).tocoo()
-    if np.any(off.data > 1e-12 * scale):
-        k = int(np.argmax(off.data))
-        raise ModelError(
-            f"Lap[{off.row[k]}, {off.col[k]}] = {off.data[k]:g} > 0: not a Laplacian with positive weights "
-            "(off-diagonal entries are minus the coupling weights)"
-        )
+    symmetric = not (asym.nnz and asym.max() > 1e-10 * scale)
+    # Positive off-diagonal entries (negative weights): upper triangle first, as for symmetric input.
+    for off in (sp.triu(Lap, k=1).tocoo(), *(() if symmetric else (sp.tril(Lap, k=-1).tocoo(),))):
+        if np.any(off.data > 1e-12 * scale):
+            k = int(np.argmax(off.data))
+            raise ModelError(
+                f"Lap[{off.row[k]}, {off.col[k]}] = {off.data[k]:g} > 0: not a Laplacian with positive weights "
+                "(off-diagonal entries are minus the coupling weights)"
+            )
     rowsum = np.abs(np.asarray(Lap.sum(axis=1)).ravel())
     if rowsum.max(initial=0.0) > 1e-9 * scale:
         raise ModelError(
             f"Lap must have zero row sums (Lap 1 = 0); row {int(np.argmax(rowsum))} sums to "
             f"{float(np.asarray(Lap.sum(axis=1)).ravel()[np.argmax(rowsum)]):g}"
         )
-    return Lap, None
+    if symmetric:
+        return Lap, None, 0.0
+    asymmetry = _frobenius(Lap - Lap.T) / _frobenius(Lap)
+    if asymmetry > ASYMMETRY_LIMIT:
+        raise ModelError(
+            f"Lap is too asymmetric for its symmetric part to stand for it (||Lap - Lap'||_F / ||Lap||_F = "
+            f"{asymmetry:.3g} > {ASYMMETRY_LIMIT:g}); expected a nearly symmetric Laplacian: for inertia-weighted "
+            "swing couplings Lap = M^-1 K, pass the symmetric K = M Lap instead (same coherent groups; the slow "
+            "eigenvectors of M^-1 K are M^-1/2 times those of the symmetric M^-1/2 K M^-1/2)"
+        )
+    half = ((Lap + Lap.T) * 0.5).tocsr()
+    weights = half - sp.diags_array(half.diagonal())
+    sym = sp.csr_array(weights - sp.diags_array(np.asarray(weights.sum(axis=1)).ravel()))
+    sym.eliminate_zeros()
+    return sym, None, asymmetry
 
 
 def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyResult:
@@ -146,7 +184,9 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     Parameters
     ----------
     graph : ClusteredNetwork, or sparse or dense array of shape (n, n)
-        A network (its given clusters are ignored; only ``Lap`` is used) or a weighted Laplacian.
+        A network (its given clusters are ignored; only ``Lap`` is used) or a weighted Laplacian: zero row sums,
+        off-diagonal entries ``-w_ij <= 0``. An asymmetric one (losses, a directed graph, inertia weighting
+        ``M^-1 K``) is clustered through its symmetric part if ``||Lap - Lap'||_F / ||Lap||_F <= 0.5``.
     r : int
         Number of clusters, ``1 <= r <= n``.
     method : {"chow", "kmeans"}
@@ -155,6 +195,36 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     Returns
     -------
     CoherencyResult
+
+    Raises
+    ------
+    ModelError
+        ``Lap`` is not a Laplacian (a positive off-diagonal entry, a non-zero row sum), is more asymmetric than
+        0.5 (``ASYMMETRY_LIMIT``), or ``r`` or ``method`` is invalid.
+
+    Warns
+    -----
+    UserWarning
+        ``Lap`` is asymmetric (the warning gives ``||Lap - Lap'||_F / ||Lap||_F``).
+
+    Notes
+    -----
+    The limit comes from ``ClusteredNetwork.random(sizes, seed=s, shuffle=True).with_eps(eps)`` with the five
+    size lists of the coherency tests (``[3, 7, 12, 5, 9]``, ``[6, 6, 6, 6]``, ``[2, 15, 4]``, ``[10, 10, 10]``,
+    ``[5, 8, 6, 7, 9, 4]``) and seeds 0-19.
+
+    **Asymmetric input.** ``Lap`` is replaced by the Laplacian of the averaged weights ``(w_ij + w_ji) / 2``, i.e.
+    ``(Lap + Lap') / 2`` with its diagonal reset to zero row sums (the plain ``(Lap + Lap') / 2`` has no consensus
+    zero, and its slow subspace is further from ``Lap``'s). Measured at eps 0.1, 0.3, 0.7 on the networks above with
+    the weights perturbed independently in each direction (by up to 20, 50 or 99 %), inertia weighting ``M^-1 K``
+    (inertias uniform in [1, 2], [1, 10], [1, 100]) or 20, 50 or 100 % of the edges made one-way (2,700 matrices):
+    the groups of the symmetric part are those of Chow's grouping on ``Lap``'s own slow right eigenvectors in 99 %
+    of the cases with asymmetry below 0.2, 93 % at 0.2-0.4, 87 % at 0.4-0.5, and 44 % above 0.6 (mostly one-way
+    graphs that are no longer strongly connected); the slow eigenvalues of the symmetric part differ from ``Lap``'s
+    (real parts) by a median 8 % below asymmetry 0.1, 16 % at 0.1-0.2, 43-64 % at 0.2-0.4 and over 100 % from 0.4.
+    Hence the refusal above 0.5. For ``Lap = M^-1 K`` with a symmetric ``K``, ``K`` itself gave the groups of
+    ``M^-1 K``'s exact slow eigenvectors (``M^-1/2`` times those of ``M^-1/2 K M^-1/2``) in 599 of 600 networks
+    with inertias spread up to 100x.
 
     Examples
     --------
@@ -165,11 +235,20 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     """
     if method not in ("chow", "kmeans"):
         raise ModelError(f"unknown coherency method {method!r}; expected 'chow' or 'kmeans'")
-    Lap, net = _as_laplacian(graph)
+    Lap, net, asymmetry = _as_laplacian(graph)
     n = Lap.shape[0]
     if isinstance(r, bool) or not isinstance(r, int | np.integer) or not 1 <= r <= n:
         raise ModelError(f"r must be an integer between 1 and the number of agents {n}; found {r!r}")
     r = int(r)
+    if asymmetry:
+        warnings.warn(
+            f"Lap is not symmetric (||Lap - Lap'||_F / ||Lap||_F = {asymmetry:.3g}, accepted up to "
+            f"{ASYMMETRY_LIMIT:g}): clustering its symmetric part, the Laplacian of the averaged weights "
+            "(w_ij + w_ji) / 2; the groups are Lap's while this is small, but the eigenvalues and eps reported are "
+            "the symmetric part's, not Lap's (for Lap = M^-1 K, pass the symmetric K = M Lap)",
+            UserWarning,
+            stacklevel=2,
+        )
     lam, V = smallest_laplacian_eigenpairs(Lap, min(r + 1, n))
     V = V[:, :r]
     refs = _complete_pivoting_rows(V)
@@ -199,7 +278,7 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     eps_spectral = float(abs(lam[r - 1]) / abs(lam[r])) if r < n else float("nan")
     found = _network_with(Lap, clusters, net)
     eps_coupling = float("inf") if found is None else _safe_eps(found)
-    return CoherencyResult(
+    result = CoherencyResult(
         clusters=clusters,
         labels=labels,
         method=method,
@@ -213,7 +292,9 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
         eps_spectral=eps_spectral,
         eps_coupling=eps_coupling,
         network=found,
+        asymmetry=asymmetry,
     )
+    return result
 
 
 def _network_with(Lap: sp.csr_array, clusters: tuple, net: ClusteredNetwork | None) -> ClusteredNetwork | None:

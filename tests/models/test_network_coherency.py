@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -59,3 +61,135 @@ def test_bad_input():
         identify_clusters(bad, 5)
     with pytest.raises(ModelError, match="zero row sums"):
         identify_clusters(sp.eye_array(4), 2)
+
+
+# --- asymmetric Laplacians (lossy or inertia-weighted couplings) --------------------------------
+
+ASYM = "Lap is not symmetric"
+
+
+def _averaged_laplacian(L):
+    """The Laplacian of the averaged weights (w_ij + w_ji) / 2 of a dense zero-row-sum matrix."""
+    W = -(L + L.T) / 2
+    np.fill_diagonal(W, 0.0)
+    return np.diag(W.sum(axis=1)) - W
+
+
+def _perturbed(net, level, rng):
+    """``net.Lap`` with every directed weight w_ij scaled by its own factor in [1 - level, 1 + level]."""
+    W = -net.Lap.toarray()
+    np.fill_diagonal(W, 0.0)
+    W = W * (1 + level * rng.uniform(-1, 1, W.shape))
+    return np.diag(W.sum(axis=1)) - W
+
+
+def _asymmetry(L):
+    return np.linalg.norm(L - L.T) / np.linalg.norm(L)
+
+
+@pytest.mark.parametrize("method", ["chow", "kmeans"])
+@pytest.mark.parametrize(("sizes", "seed"), [([3, 7, 12, 5, 9], 1), ([6, 6, 6, 6], 2), ([2, 15, 4], 3)])
+def test_symmetric_input_is_silent_and_unchanged(sizes, seed, method):
+    net = ClusteredNetwork.random(sizes, seed=seed, shuffle=True)
+    L = net.Lap.toarray()
+    noisy = L + 1e-13 * np.triu(np.random.default_rng(seed).uniform(size=L.shape), 1)  # below the old tolerance
+    noisy -= np.diag(noisy.sum(axis=1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        results = [identify_clusters(g, len(sizes), method=method) for g in (net, L, sp.csr_array(L), noisy)]
+    for res in results:
+        assert res.asymmetry == 0.0
+        assert res.clusters == results[0].clusters
+        assert_allclose(res.laplacian_eigenvalues, results[0].laplacian_eigenvalues, **NUMERIC)
+        assert_allclose(np.abs(res.V), np.abs(results[0].V), rtol=1e-6, atol=1e-9)  # eigenvector signs are free
+
+
+@pytest.mark.parametrize("method", ["chow", "kmeans"])
+@pytest.mark.parametrize(("sizes", "seed"), [([3, 7, 12, 5, 9], 1), ([6, 6, 6, 6], 2), ([2, 15, 4], 3), ([10] * 4, 4)])
+def test_a_random_asymmetric_perturbation_still_finds_the_clusters_with_a_warning(sizes, seed, method):
+    net = ClusteredNetwork.random(sizes, seed=seed, shuffle=True)
+    L = _perturbed(net, 0.5, np.random.default_rng(seed))
+    rho = _asymmetry(L)
+    assert 0.05 < rho < 0.5
+    for graph in (L, sp.csr_array(L)):
+        with pytest.warns(UserWarning, match=ASYM):
+            res = identify_clusters(graph, len(sizes), method=method)
+        assert res.same_partition(net.clusters)
+        assert_allclose(res.asymmetry, rho, **NUMERIC)
+        # What was clustered is the Laplacian of the averaged weights: its eigenvalues, its network.
+        sym = _averaged_laplacian(L)
+        assert_allclose(res.laplacian_eigenvalues, np.linalg.eigvalsh(sym)[: len(sizes) + 1], rtol=1e-9, atol=1e-9)
+        assert_allclose(res.network.Lap.toarray(), sym, rtol=0, atol=1e-12)
+
+
+def test_the_asymmetry_warning_text():
+    net = ClusteredNetwork.random([4, 5, 6], seed=3, shuffle=True)
+    L = _perturbed(net, 0.3, np.random.default_rng(0))
+    with pytest.warns(UserWarning) as record:
+        identify_clusters(L, 3)
+    (message,) = [str(w.message) for w in record]
+    assert message == (
+        f"Lap is not symmetric (||Lap - Lap'||_F / ||Lap||_F = {_asymmetry(L):.3g}, accepted up to 0.5): clustering "
+        "its symmetric part, the Laplacian of the averaged weights (w_ij + w_ji) / 2; the groups are Lap's while "
+        "this is small, but the eigenvalues and eps reported are the symmetric part's, not Lap's (for Lap = M^-1 K, "
+        "pass the symmetric K = M Lap)"
+    )
+    assert "\n" not in message
+    assert record[0].filename == __file__  # stacklevel: the warning points at the caller
+
+
+def test_inertia_weighted_swing_couplings():
+    net = ClusteredNetwork.random([4, 5, 6], seed=3, shuffle=True)
+    K = net.Lap.toarray()
+    rng = np.random.default_rng(5)
+    # Inertias within a factor 2: accepted through the symmetric part, the right groups.
+    L = K / rng.uniform(1, 2, 15)[:, None]
+    with pytest.warns(UserWarning, match=ASYM):
+        assert identify_clusters(L, 3).same_partition(net.clusters)
+    # Inertias spread 100x: too asymmetric; the message says what to pass instead, and that works.
+    m = np.random.default_rng(0).uniform(1, 100, 15)
+    L = K / m[:, None]
+    assert _asymmetry(L) > 0.5
+    with pytest.raises(ModelError) as info:
+        identify_clusters(L, 3)
+    assert str(info.value) == (
+        f"Lap is too asymmetric for its symmetric part to stand for it (||Lap - Lap'||_F / ||Lap||_F = "
+        f"{_asymmetry(L):.3g} > 0.5); expected a nearly symmetric Laplacian: for inertia-weighted swing couplings "
+        "Lap = M^-1 K, pass the symmetric K = M Lap instead (same coherent groups; the slow eigenvectors of M^-1 K "
+        "are M^-1/2 times those of the symmetric M^-1/2 K M^-1/2)"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = identify_clusters(np.diag(m) @ L, 3)
+    assert res.same_partition(net.clusters)
+    # ... the groups of M^-1 K's own slow eigenvectors, M^-1/2 times those of the symmetric M^-1/2 K M^-1/2.
+    _, Wm = np.linalg.eigh(K / np.sqrt(np.outer(m, m)))
+    V = Wm[:, :3] / np.sqrt(m)[:, None]
+    labels = np.argmax(np.abs(V @ np.linalg.inv(V[list(res.reference_agents)])), axis=1)
+    assert res.same_partition([np.flatnonzero(labels == a) for a in range(3)])
+
+
+def test_one_way_graph_is_refused():
+    net = ClusteredNetwork.random([4, 5, 6], seed=3, shuffle=True)
+    W = -np.triu(net.Lap.toarray(), 1)  # every edge kept in one direction only
+    L = np.diag(W.sum(axis=1)) - W
+    assert _asymmetry(L) == pytest.approx(0.849, abs=5e-4)
+    with pytest.raises(ModelError, match=r"too asymmetric .* = 0\.849 > 0\.5\); expected a nearly symmetric"):
+        identify_clusters(sp.csr_array(L), 3)
+
+
+def test_asymmetric_matrices_that_are_not_laplacians_are_refused():
+    L = network25().Lap.toarray()
+    bad = L.copy()
+    bad[1, 0] = 0.5  # a negative weight in one direction only (the upper triangle is fine)
+    bad[1, 1] -= bad[1].sum()
+    with pytest.raises(ModelError, match=r"^Lap\[1, 0\] = 0.5 > 0: not a Laplacian with positive weights"):
+        identify_clusters(bad, 5)
+    bad = L.copy()
+    bad[0, 1] *= 1.2  # asymmetric, and row 0 no longer sums to zero
+    with pytest.raises(ModelError, match="zero row sums"):
+        identify_clusters(bad, 5)
+    # The symmetric M^-1/2 K M^-1/2 is not a Laplacian (its null vector is M^1/2 1): refused as before.
+    m = np.linspace(1, 3, 25)
+    with pytest.raises(ModelError, match=r"zero row sums \(Lap 1 = 0\)"):
+        identify_clusters(L / np.sqrt(np.outer(m, m)), 5)
