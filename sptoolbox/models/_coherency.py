@@ -10,7 +10,8 @@ alternative.
 
 An asymmetric Laplacian-like matrix (lossy or inertia-weighted couplings, a partly one-way graph) is clustered
 through the Laplacian of its averaged weights, with a warning, up to ``||Lap - Lap'||_F / ||Lap||_F = 0.5``, and
-refused above. The Notes of :func:`identify_clusters` give the measurements behind the limit.
+refused above. A grouping that is not a two-time-scale split (``coherency > 0.5``, ``eps_coupling >= 1`` or
+``eps_spectral > 0.5``) is warned. The Notes of :func:`identify_clusters` give the measurements behind the limits.
 """
 
 from __future__ import annotations
@@ -30,6 +31,12 @@ __all__ = ["CoherencyResult", "identify_clusters"]
 #: Largest ``||Lap - Lap'||_F / ||Lap||_F`` clustered through the symmetric part (with a warning); above it,
 #: refused. See the Notes of :func:`identify_clusters` for the measurements behind it.
 ASYMMETRY_LIMIT = 0.5
+#: ``coherency`` above this: the rows of the slow eigenvectors do not separate into groups (warned).
+COHERENCY_LIMIT = 0.5
+#: ``eps_coupling`` at or above this: the grouping is not a two-time-scale split (warned).
+EPS_COUPLING_LIMIT = 1.0
+#: ``eps_spectral = lambda_r / lambda_(r+1)`` above this: the fast modes are less than twice as fast (warned).
+EPS_SPECTRAL_LIMIT = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +65,7 @@ class CoherencyResult:
         Smallest distance between two groups' mean rows.
     coherency : float
         ``within_spread / between_spread``: 0 for exactly coherent groups (decoupled clusters), about eps for a
-        clustered network, 1 or more when the grouping is not meaningful.
+        clustered network, 1 or more when the grouping is not meaningful (above 0.5 is warned).
     eps_spectral : float
         ``lambda_r / lambda_(r+1)`` of ``Lap``: the time-scale separation the grouping can exploit at best.
     eps_coupling : float
@@ -205,13 +212,26 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     Warns
     -----
     UserWarning
-        ``Lap`` is asymmetric (the warning gives ``||Lap - Lap'||_F / ||Lap||_F``).
+        ``Lap`` is asymmetric (the warning gives ``||Lap - Lap'||_F / ||Lap||_F``); or the grouping is not a
+        two-time-scale split: ``coherency > 0.5`` (``COHERENCY_LIMIT``), ``eps_coupling >= 1``
+        (``EPS_COUPLING_LIMIT``; ``inf`` when a group is not internally connected) or ``eps_spectral > 0.5``
+        (``EPS_SPECTRAL_LIMIT``), module constants of ``sptoolbox.models._coherency``.
 
     Notes
     -----
-    The limit comes from ``ClusteredNetwork.random(sizes, seed=s, shuffle=True).with_eps(eps)`` with the five
+    The thresholds come from ``ClusteredNetwork.random(sizes, seed=s, shuffle=True).with_eps(eps)`` with the five
     size lists of the coherency tests (``[3, 7, 12, 5, 9]``, ``[6, 6, 6, 6]``, ``[2, 15, 4]``, ``[10, 10, 10]``,
     ``[5, 8, 6, 7, 9, 4]``) and seeds 0-19.
+
+    **Weak groupings.** With the right ``r`` and ``eps`` (the planted eps_coupling) from 0.01 to 0.9 (500 networks)
+    every planted grouping was found, none warned: ``coherency <= 0.39`` and ``eps_spectral <= 0.46``. From
+    ``eps = 1.5`` every run is warned (eps_coupling >= 1), and the planted grouping is found in 97 % (1.5), 81 % (2)
+    and 60 % (3). With a wrong ``r`` (one fewer, one or two more; eps 0.1 and 0.3) and on networks without clusters
+    (one cluster of 20, 40 or 100 agents, r = 2, 3, 5, seeds 0-29): 858 of 870 warned (``eps_coupling >= 1`` alone
+    flags 96 %, ``eps_spectral > 0.5`` 88 %, ``coherency > 0.5`` 51 %, and none that the other two miss). Of the 12
+    unwarned, 8 merge two planted clusters (a coarser grouping that is still a two-time-scale split) and 4 split off
+    one weakly attached agent. On ``network25``, ``r = 5``: coherency 0.011, eps_coupling 0.048, eps_spectral 0.014;
+    ``r = 4``: 0.25, 4.0, 0.74 (warned).
 
     **Asymmetric input.** ``Lap`` is replaced by the Laplacian of the averaged weights ``(w_ij + w_ji) / 2``, i.e.
     ``(Lap + Lap') / 2`` with its diagonal reset to zero row sums (the plain ``(Lap + Lap') / 2`` has no consensus
@@ -294,7 +314,41 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
         network=found,
         asymmetry=asymmetry,
     )
+    weak = _weakness(result)
+    if weak:
+        warnings.warn(
+            f"at r = {r} the slow/fast split is not a two-time-scale split ({'; '.join(weak)}): the reduced design "
+            "built on these groups has no guarantee; try another r",
+            UserWarning,
+            stacklevel=2,
+        )
     return result
+
+
+def _weakness(res: CoherencyResult) -> list[str]:
+    """What says the grouping is not a two-time-scale split, then the other two numbers (empty when nothing does)."""
+    c, ec, es = res.coherency, res.eps_coupling, res.eps_spectral
+    weak, fine = [], []
+    if c > COHERENCY_LIMIT:
+        weak.append(f"coherency = {c:.3g} > {COHERENCY_LIMIT:g}: the slow eigenvectors do not separate these groups")
+    else:
+        fine.append(f"coherency = {c:.3g}")
+    if np.isinf(ec):
+        weak.append("eps_coupling = inf: a group is not internally connected")
+    elif ec >= EPS_COUPLING_LIMIT:
+        weak.append(
+            f"eps_coupling = {ec:.3g} >= {EPS_COUPLING_LIMIT:g}: the coupling between the groups is as strong as "
+            "within the weakest"
+        )
+    else:
+        fine.append(f"eps_coupling = {ec:.3g}")
+    if es > EPS_SPECTRAL_LIMIT:
+        weak.append(
+            f"eps_spectral = {es:.3g} > {EPS_SPECTRAL_LIMIT:g}: the fast modes are not twice as fast as the slow ones"
+        )
+    else:
+        fine.append(f"eps_spectral = {es:.3g}")
+    return weak + fine if weak else []
 
 
 def _network_with(Lap: sp.csr_array, clusters: tuple, net: ClusteredNetwork | None) -> ClusteredNetwork | None:

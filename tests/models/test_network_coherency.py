@@ -63,9 +63,10 @@ def test_bad_input():
         identify_clusters(sp.eye_array(4), 2)
 
 
-# --- asymmetric Laplacians (lossy or inertia-weighted couplings) --------------------------------
+# --- asymmetric Laplacians (lossy or inertia-weighted couplings) and weak groupings --------------------------------
 
 ASYM = "Lap is not symmetric"
+WEAK = "is not a two-time-scale split"
 
 
 def _averaged_laplacian(L):
@@ -112,9 +113,10 @@ def test_a_random_asymmetric_perturbation_still_finds_the_clusters_with_a_warnin
     rho = _asymmetry(L)
     assert 0.05 < rho < 0.5
     for graph in (L, sp.csr_array(L)):
-        with pytest.warns(UserWarning, match=ASYM):
+        with pytest.warns(UserWarning, match=ASYM) as record:
             res = identify_clusters(graph, len(sizes), method=method)
         assert res.same_partition(net.clusters)
+        assert not any(WEAK in str(w.message) for w in record)
         assert_allclose(res.asymmetry, rho, **NUMERIC)
         # What was clustered is the Laplacian of the averaged weights: its eigenvalues, its network.
         sym = _averaged_laplacian(L)
@@ -193,3 +195,52 @@ def test_asymmetric_matrices_that_are_not_laplacians_are_refused():
     m = np.linspace(1, 3, 25)
     with pytest.raises(ModelError, match=r"zero row sums \(Lap 1 = 0\)"):
         identify_clusters(L / np.sqrt(np.outer(m, m)), 5)
+
+
+def test_a_weak_grouping_warns_with_its_numbers():
+    net = network25()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        good = identify_clusters(net, 5)
+    assert good.eps_coupling < 1 and good.coherency < 0.5 and good.eps_spectral < 0.5
+    with pytest.warns(UserWarning) as record:
+        res = identify_clusters(net, 4)
+    (message,) = [str(w.message) for w in record]
+    assert message == (
+        f"at r = 4 the slow/fast split is not a two-time-scale split (eps_coupling = {res.eps_coupling:.3g} >= 1: "
+        "the coupling between the groups is as strong as within the weakest; "
+        f"eps_spectral = {res.eps_spectral:.3g} > 0.5: the fast modes are not twice as fast as the slow ones; "
+        f"coherency = {res.coherency:.3g}): the reduced design built on these groups has no guarantee; try another r"
+    )
+    assert record[0].filename == __file__
+    with pytest.warns(UserWarning, match=r"\(coherency = 0\.713 > 0\.5: the slow eigenvectors do not separate these "
+                      r"groups; eps_coupling = 237 >= 1"):
+        identify_clusters(net, 3)
+    # A structureless network cut into 3: one group is not even internally connected.
+    with pytest.warns(UserWarning, match=r"eps_coupling = inf: a group is not internally connected; .*try another r$"):
+        res = identify_clusters(ClusteredNetwork.random([20], seed=3), 3)
+    assert res.network is None
+
+
+def test_the_warning_thresholds_on_random_networks():
+    # The measurements behind the limits (identify_clusters Notes), on a sample: the right r with a real
+    # time-scale split is never warned, a wrong r or a network without clusters nearly always is.
+    sizes_list = [[3, 7, 12, 5, 9], [6, 6, 6, 6], [2, 15, 4], [10, 10, 10], [5, 8, 6, 7, 9, 4]]
+    quiet, wrong = 0, []
+    for sizes in sizes_list:
+        for seed in range(4):
+            for eps in (0.1, 0.5, 0.9):
+                net = ClusteredNetwork.random(sizes, seed=seed, shuffle=True).with_eps(eps)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error")
+                    res = identify_clusters(net, len(sizes))
+                assert res.same_partition(net.clusters)
+                assert res.coherency < 0.5 and res.eps_spectral < 0.5
+                quiet += 1
+            for dr in (-1, 1):
+                with warnings.catch_warnings(record=True) as record:
+                    warnings.simplefilter("always")
+                    identify_clusters(ClusteredNetwork.random(sizes, seed=seed, shuffle=True), len(sizes) + dr)
+                wrong.append(any(WEAK in str(w.message) for w in record))
+    assert quiet == 60
+    assert np.mean(wrong) >= 0.9  # measured: 96 % (one fewer) and 99.5 % (one more) on 200 networks each
