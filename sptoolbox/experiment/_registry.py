@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from typing import Any
 
 import numpy as np
 
+from .._core._warn import warn
 from ..errors import DataError, ModelError, RankError, SptoolboxWarning, UncertaintyWarning
 from ..learn import UNCERTAINTY_WARN, GainUncertainty
 from ..models import Design, NetworkPlant, Plant
@@ -102,11 +102,11 @@ def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
         settings = dataclasses.replace(settings, n_intervals=n)
     settings = dataclasses.replace(settings, band=(float(band[0]), float(band[1])))
     if setup.band_limit is not None and band[1] > setup.band_limit:
-        warnings.warn(
+        warn(
             f"the exploration band reaches {band[1]:.4g} rad/s, above half the fast bandwidth "
             f"({2 * setup.band_limit:.4g} rad/s): there the slow state no longer follows the slow model, so the "
             "learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); "
-            "keep the band below the fast modes (the default does)", SptoolboxWarning, stacklevel=3)
+            "keep the band below the fast modes (the default does)", SptoolboxWarning)
     exploration = design_quiet_exploration(setup.n_explore, band, unknowns, settings)
     discard = discard_window(settings, setup.default_discard)
     traj = spec.simulate(plant, setup, exploration, record_length(settings, discard), settings)
@@ -167,10 +167,10 @@ def run_experiment(
     t2 = time.perf_counter()
     verdict = spec.judge(plant, est.K_)
     if verdict.stable is False:
-        warnings.warn(
+        warn(
             f"the learned gain does not stabilize the full plant (largest real part of the closed loop "
             f"{verdict.max_real_pole:.4g}): do not apply it; see the uncertainty and the settings that were used",
-            SptoolboxWarning, stacklevel=2)
+            SptoolboxWarning)
     uncertainty, seconds = gain_uncertainty(est, settings)
     common = dict(learner=est, learner_kind=spec.kind, trajectory=traj, plant=plant, settings=settings,
                   exploration=exploration, discard=discard, uncertainty=uncertainty, notes=setup.notes,
@@ -207,19 +207,19 @@ def gain_uncertainty(est: Any, settings: LearningSettings) -> tuple[GainUncertai
     u = est.uncertainty(n_blocks=settings.uncertainty_blocks)
     seconds = time.perf_counter() - t0
     if u.failed:
-        warnings.warn(
+        warn(
             f"the learned gain is not supported by its own data: refitting without one block of the record failed "
             f"({u.failed[0]}); lengthen the record (--samples), move the band toward the slow modes (--band) or "
-            "drop more of the start (--discard)", UncertaintyWarning, stacklevel=3)
+            "drop more of the start (--discard)", UncertaintyWarning)
     elif u.K_rel > UNCERTAINTY_WARN:
         worst = int(np.argmax(u.block_K_rel))
         where = ("the first block (a transient left in? raise --discard)" if worst == 0 else
                  f"block {worst} of {u.n_blocks}")
-        warnings.warn(
+        warn(
             f"the data pin the learned gain only to {100 * u.K_rel:.2g} % (block jackknife over {u.n_blocks} "
             f"blocks; above {100 * UNCERTAINTY_WARN:g} %; most sensitive to {where}): lengthen the record "
             "(--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)",
-            UncertaintyWarning, stacklevel=3)
+            UncertaintyWarning)
     return u, seconds
 
 

@@ -16,14 +16,14 @@ refused above. A grouping that is not a two-time-scale split (``coherency > 0.5`
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import AssumptionError, DimensionError, ModelError
+from .._core._warn import warn
+from ..errors import AssumptionError, DimensionError, ModelError, WeakSeparationWarning
 from ._network import ClusteredNetwork, smallest_laplacian_eigenpairs
 
 __all__ = ["CoherencyResult", "identify_clusters"]
@@ -211,7 +211,7 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
 
     Warns
     -----
-    UserWarning
+    WeakSeparationWarning
         ``Lap`` is asymmetric (the warning gives ``||Lap - Lap'||_F / ||Lap||_F``); or the grouping is not a
         two-time-scale split: ``coherency > 0.5`` (``COHERENCY_LIMIT``), ``eps_coupling >= 1``
         (``EPS_COUPLING_LIMIT``; ``inf`` when a group is not internally connected) or ``eps_spectral > 0.5``
@@ -261,13 +261,12 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
         raise ModelError(f"r must be an integer between 1 and the number of agents {n}; found {r!r}")
     r = int(r)
     if asymmetry:
-        warnings.warn(
+        warn(
             f"Lap is not symmetric (||Lap - Lap'||_F / ||Lap||_F = {asymmetry:.3g}, accepted up to "
             f"{ASYMMETRY_LIMIT:g}): clustering its symmetric part, the Laplacian of the averaged weights "
             "(w_ij + w_ji) / 2; the groups are Lap's while this is small, but the eigenvalues and eps reported are "
             "the symmetric part's, not Lap's (for Lap = M^-1 K, pass the symmetric K = M Lap)",
-            UserWarning,
-            stacklevel=2,
+            WeakSeparationWarning,
         )
     lam, V = smallest_laplacian_eigenpairs(Lap, min(r + 1, n))
     V = V[:, :r]
@@ -316,11 +315,10 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     )
     weak = _weakness(result)
     if weak:
-        warnings.warn(
+        warn(
             f"at r = {r} the slow/fast split is not a two-time-scale split ({'; '.join(weak)}): the reduced design "
             "built on these groups has no guarantee; try another r",
-            UserWarning,
-            stacklevel=2,
+            WeakSeparationWarning,
         )
     return result
 

@@ -7,13 +7,13 @@ imports the other's caller. See docs/theory/singular-perturbation.md#generic-lti
 
 from __future__ import annotations
 
-import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
 
 from .._core._checks import is_hurwitz, unstable_modes
+from .._core._warn import warn
 from ..errors import AssumptionError, DimensionError, ModelError, WeakSeparationWarning
 from ._checks import as_matrix, check_eps, check_shape
 from ._lti import LTISystem, from_statespace
@@ -159,11 +159,11 @@ def split_coordinates(
         eps_used = check_eps(eps)
     order = np.argsort(np.abs(lam), kind="stable")
     if not eps_used < WEAK_EPS:
-        warnings.warn(
+        warn(
             f"eps = {eps_used:.3g} (the slow model's fastest mode over the fast block's slowest): the time scales "
             f"are weakly separated (eps >= {WEAK_EPS:g}), so the reduced design has no O(eps) guarantee; check the "
             "learned gain on the full plant (sptoolbox certify) and its uncertainty",
-            WeakSeparationWarning, stacklevel=4)
+            WeakSeparationWarning)
     return Split(
         T=T_,
         G=G_,

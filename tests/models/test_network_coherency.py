@@ -9,7 +9,7 @@ import pytest
 import scipy.sparse as sp
 from numpy.testing import assert_allclose
 
-from sptoolbox.errors import DimensionError, ModelError
+from sptoolbox.errors import DimensionError, ModelError, WeakSeparationWarning
 from sptoolbox.models._coherency import identify_clusters
 from sptoolbox.models._network import ClusteredNetwork, network25
 
@@ -113,7 +113,7 @@ def test_a_random_asymmetric_perturbation_still_finds_the_clusters_with_a_warnin
     rho = _asymmetry(L)
     assert 0.05 < rho < 0.5
     for graph in (L, sp.csr_array(L)):
-        with pytest.warns(UserWarning, match=ASYM) as record:
+        with pytest.warns(WeakSeparationWarning, match=ASYM) as record:
             res = identify_clusters(graph, len(sizes), method=method)
         assert res.same_partition(net.clusters)
         assert not any(WEAK in str(w.message) for w in record)
@@ -127,7 +127,7 @@ def test_a_random_asymmetric_perturbation_still_finds_the_clusters_with_a_warnin
 def test_the_asymmetry_warning_text():
     net = ClusteredNetwork.random([4, 5, 6], seed=3, shuffle=True)
     L = _perturbed(net, 0.3, np.random.default_rng(0))
-    with pytest.warns(UserWarning) as record:
+    with pytest.warns(WeakSeparationWarning) as record:
         identify_clusters(L, 3)
     (message,) = [str(w.message) for w in record]
     assert message == (
@@ -146,7 +146,7 @@ def test_inertia_weighted_swing_couplings():
     rng = np.random.default_rng(5)
     # Inertias within a factor 2: accepted through the symmetric part, the right groups.
     L = K / rng.uniform(1, 2, 15)[:, None]
-    with pytest.warns(UserWarning, match=ASYM):
+    with pytest.warns(WeakSeparationWarning, match=ASYM):
         assert identify_clusters(L, 3).same_partition(net.clusters)
     # Inertias spread 100x: too asymmetric; the message says what to pass instead, and that works.
     m = np.random.default_rng(0).uniform(1, 100, 15)
@@ -203,7 +203,7 @@ def test_a_weak_grouping_warns_with_its_numbers():
         warnings.simplefilter("error")
         good = identify_clusters(net, 5)
     assert good.eps_coupling < 1 and good.coherency < 0.5 and good.eps_spectral < 0.5
-    with pytest.warns(UserWarning) as record:
+    with pytest.warns(WeakSeparationWarning) as record:
         res = identify_clusters(net, 4)
     (message,) = [str(w.message) for w in record]
     assert message == (
@@ -213,11 +213,13 @@ def test_a_weak_grouping_warns_with_its_numbers():
         f"coherency = {res.coherency:.3g}): the reduced design built on these groups has no guarantee; try another r"
     )
     assert record[0].filename == __file__
-    with pytest.warns(UserWarning, match=r"\(coherency = 0\.713 > 0\.5: the slow eigenvectors do not separate these "
+    with pytest.warns(WeakSeparationWarning,
+                      match=r"\(coherency = 0\.713 > 0\.5: the slow eigenvectors do not separate these "
                       r"groups; eps_coupling = 237 >= 1"):
         identify_clusters(net, 3)
     # A structureless network cut into 3: one group is not even internally connected.
-    with pytest.warns(UserWarning, match=r"eps_coupling = inf: a group is not internally connected; .*try another r$"):
+    with pytest.warns(WeakSeparationWarning,
+                      match=r"eps_coupling = inf: a group is not internally connected; .*try another r$"):
         res = identify_clusters(ClusteredNetwork.random([20], seed=3), 3)
     assert res.network is None
 
