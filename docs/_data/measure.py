@@ -487,7 +487,7 @@ def _examples():
             "B1": [[0.0], [0.0]], "B2": [[1.0]],
             "design": {"Q": [[1.0, 0.0], [0.0, 1.0]], "R": [[1.0]], "x0": [1.0, 0.0, 0.0], "K0": [[1.0, 2.0]]}}
     plant = parse_model(spec)
-    run = run_learning(plant, "slow", LearningSettings())
+    run = run_learning(plant, "slow", LearningSettings(n_intervals=2000))  # as examples/certify_learned_gain.py
     cert = certify(plant, run.learner.K_)
     quick = run_learning(plant, "slow", LearningSettings(n_intervals=300))
     return {

@@ -63,9 +63,9 @@ def default_notes(system: Any) -> dict[str, str]:
     decay = system.fast_decay_rate
     w_slow = float(np.max(np.abs(np.linalg.eigvals(system.slow().A))))
     return {
-        "band": (f"top = max(min(fast / 20, 10 w_slow), min(w_slow, fast / 2)), bottom = top / 10, with the fast "
-                 f"modes' smallest modulus fast = {fast:.4g} rad/s and the slow model's largest w_slow = "
-                 f"{w_slow:.4g} rad/s"),
+        "band": (f"top = min(fast / 20, 10 w_slow), raised to min(w_slow, fast / 2) when below w_slow / 2; "
+                 f"bottom = top / 10; with the fast modes' smallest modulus fast = {fast:.4g} rad/s and the slow "
+                 f"model's largest w_slow = {w_slow:.4g} rad/s"),
         "discard": (f"10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = {decay:.4g} 1/s) = "
                     f"{boundary_layer(decay):.4g} s"),
         "record": (f"learning window >= {RECORD_CYCLES:g} pi unknowns / top of the band, and at least "

@@ -288,13 +288,13 @@ def default_band(
 ) -> tuple[float, float]:
     """Exploration band for the reduced (slow-state) design of a singularly perturbed plant or a clustered network.
 
-    Rule: ``hi = max(min(fast_bandwidth / fast_ratio, slow_ratio * w_slow), min(w_slow, fast_bandwidth /
-    weak_ratio))`` and ``lo = hi / 10``, where ``fast_bandwidth = min |eig(A22)| / eps`` and
-    ``w_slow = max |eig(As)|`` with ``As = A11 - A12 A22^-1 A21`` (the slow cap is skipped when ``As`` has only
-    zero eigenvalues). With a clear separation (``fast_bandwidth >= fast_ratio * w_slow``, the paper's plants) the
-    second term never wins and the band is the first; on a weakly separated plant (a power system's inter-area
-    modes at 3.3 rad/s and local modes at 7.2 rad/s) the first term would end the band far below the slow modes,
-    so the band reaches up to the slow modes instead, or half-way to the fast ones when they are closer.
+    Rule: ``hi = min(fast_bandwidth / fast_ratio, slow_ratio * w_slow)`` and ``lo = hi / 10``, where
+    ``fast_bandwidth = min |eig(A22)| / eps`` and ``w_slow = max |eig(As)|`` with ``As = A11 - A12 A22^-1 A21``
+    (the slow cap is skipped when ``As`` has only zero eigenvalues). On a weakly separated SP / LTI plant, where
+    this ``hi`` falls below ``w_slow / 2`` (a power system's inter-area modes at 3.3 rad/s and local modes at
+    7.2 rad/s: ``hi`` would be 0.36 rad/s), the band reaches up to the slow modes instead, or half-way to the fast
+    ones when they are closer: ``hi = min(w_slow, fast_bandwidth / weak_ratio)``. The paper's plants never take
+    this branch.
 
     Why: the slow state obeys the reduced model only up to O(eps) once the fast states sit on the slow
     manifold, and that approximation degrades as the excitation approaches the fast bandwidth: a band reaching
@@ -351,8 +351,9 @@ def default_band(
     hi = fast / fast_ratio
     if w_slow > 0:
         hi = min(hi, slow_ratio * w_slow)
-        if isinstance(system, SingularlyPerturbedSystem):
-            # A network's band has its own weak-separation rule, for the rank (network_band: up to fast / 2).
+        if isinstance(system, SingularlyPerturbedSystem) and hi < 0.5 * w_slow:
+            # Weak separation: the band would end below half the slow modes, which then go unexcited. (A
+            # network's band has its own rule for this, for the rank: network_band, up to fast / 2.)
             hi = max(hi, min(w_slow, fast / weak_ratio))
     return hi / 10.0, hi
 

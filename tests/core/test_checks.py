@@ -80,3 +80,34 @@ def test_check_partition_words_the_unassigned_agents_as_asked():
 def test_format_agents_shortens_long_lists():
     assert format_agents([5, 9, 11]) == "[5, 9, 11]"
     assert format_agents(range(12), limit=3) == "[0, 1, 2, ... (12 agents)]"
+
+
+# --- unstable_modes: the modes that fail the Hurwitz test, in words --------------------------------------------
+def test_unstable_modes_names_the_imaginary_axis_and_the_unstable():
+    from sptoolbox._core._checks import unstable_modes
+
+    assert unstable_modes([-1.0, -2.0 + 3.0j, -2.0 - 3.0j]) == ""
+    text = unstable_modes([1e-24 + 7.2j, 1e-24 - 7.2j, -1.0])
+    assert text == "2 eigenvalue(s) on the imaginary axis (+-7.2j): undamped or integrating modes"
+    assert unstable_modes([0.0, 0.5 + 2.0j, 0.5 - 2.0j, -3.0]) == (
+        "1 eigenvalue(s) on the imaginary axis (0): undamped or integrating modes; "
+        "2 unstable eigenvalue(s) (0.5 +- 2j)")
+
+
+def test_check_time_grid():
+    import numpy as np
+    import pytest
+
+    from sptoolbox._core._checks import check_time_grid
+    from sptoolbox.errors import DataError
+
+    t = np.arange(11) * 0.1
+    assert check_time_grid(t, uniform=True) == pytest.approx(0.1)
+    with pytest.raises(DataError, match=r"^t must be strictly increasing; t\[3\] = 0\.2 follows t\[2\] = 0\.2"):
+        check_time_grid(np.array([0.0, 0.1, 0.2, 0.2]))
+    gap = np.delete(t, 5)
+    assert check_time_grid(gap) > 0  # uneven is fine unless uniform is asked for
+    with pytest.raises(DataError, match=r"unevenly spaced: .*the worst step is 0\.2 s from t\[4\] = 0\.4"):
+        check_time_grid(gap, uniform=True)
+    with pytest.raises(DataError, match=r"at least 2 time stamps; got 1"):
+        check_time_grid(np.zeros(1))

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from sptoolbox.errors import ModelError
+from sptoolbox.errors import AssumptionError, ModelError, WeakSeparationWarning
 from sptoolbox.models import SingularlyPerturbedSystem, decompose
 from tests.conftest import random_sp_system
 
@@ -78,3 +80,56 @@ def test_from_lti_round_trips(seed, r, nf, m):
     assert_allclose(
         np.sort_complex(np.linalg.eigvals(d.system.slow().A)), np.sort_complex(slow), atol=1e-7 * scale
     )
+
+
+# --- a given T is checked like a searched split (docs/theory/singular-perturbation.md#generic-lti) ---------------
+def _two_mode_plant(w_fast: float, zeta: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A slow first-order mode (-1) and a lightly damped oscillation at ``w_fast``, states [s, p, v]."""
+    A = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -w_fast**2, -2 * zeta * w_fast]])
+    B = np.array([[1.0], [0.0], [1.0]])
+    return A, B, np.array([[1.0, 0.0, 0.0]])
+
+
+def test_given_T_sets_eps_from_the_split_blocks():
+    A, B, T = _two_mode_plant(10.0)
+    d = decompose(A, B, T=T)
+    w_fast = float(np.min(np.abs(np.linalg.eigvals(A[1:, 1:]))))
+    assert_allclose(d.eps_estimate, 1.0 / w_fast, rtol=1e-12)  # slow model's |lambda| = 1
+    assert_allclose(d.gap, w_fast, rtol=1e-12)
+
+
+def test_a_given_T_that_inverts_the_time_scales_is_refused_with_both_figures():
+    A, B, _ = _two_mode_plant(10.0)
+    T_fast = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])  # calls the oscillation slow, the mode at -1 fast
+    with pytest.raises(AssumptionError, match=r"^the split given by T inverts the time scales: its fast block's "
+                       r"slowest mode is 1 rad/s and the slow model's fastest 10 rad/s \(ratio 0\.1, need >= "
+                       r"min_gap = 1\.5\)"):
+        decompose(A, B, T=T_fast)
+
+
+def test_min_gap_of_a_given_T_is_settable():
+    A, B, T = _two_mode_plant(1.2)  # fast block only 1.2 times faster than the slow model
+    with pytest.raises(AssumptionError, match=r"does not separate the time scales: .*ratio 1\.2, need >= min_gap"):
+        decompose(A, B, T=T)
+    with pytest.warns(WeakSeparationWarning, match=r"^eps = 0\.833 .*no O\(eps\) guarantee"):
+        d = decompose(A, B, T=T, min_gap=1.1)
+    assert_allclose(d.eps, 1 / 1.2, rtol=1e-9)
+    with pytest.raises(ModelError, match=r"min_gap must be a number > 0; found -1"):
+        decompose(A, B, T=T, min_gap=-1)
+
+
+def test_weak_separation_warns_from_eps_one_half():
+    A, B, T = _two_mode_plant(1.9)
+    with pytest.warns(WeakSeparationWarning, match=r"eps = 0\.526"):
+        decompose(A, B, T=T)
+    A, B, T = _two_mode_plant(2.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        decompose(A, B, T=T)  # eps = 0.476: no warning
+
+
+def test_undamped_fast_modes_are_named_on_the_imaginary_axis():
+    A, B, T = _two_mode_plant(7.2, zeta=0.0)
+    with pytest.raises(AssumptionError, match=r"fast block of the split given by T is not Hurwitz \(2 eigenvalue\(s\) "
+                       r"on the imaginary axis \(\+-7\.2j\): undamped"):
+        decompose(A, B, T=T)
