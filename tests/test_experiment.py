@@ -179,3 +179,58 @@ def test_former_modules_reexport_the_same_objects():
     assert sptoolbox.run_output_learning is ex.run_output_learning
     root = Path(sptoolbox.__file__).parent
     assert not any((root / f"{name}.py").exists() for name in ("workflow", "network_workflow", "output_workflow"))
+
+
+# --- defaults from the plant's modes (docs/theory/algorithm-1.md#plant-modes) -----------------------------------
+def _kundur():
+    from pathlib import Path
+
+    return load_model(str(Path(__file__).resolve().parents[1] / "examples/plants/kundur_two_area.json"))
+
+
+def test_the_defaults_follow_the_plants_modes():
+    from sptoolbox.experiment import DEFAULT_INTERVALS, default_record
+
+    plant = _kundur()
+    s = plant.system
+    assert s.fast_decay_rate == pytest.approx(0.25) and s.fast_bandwidth > 28 * s.fast_decay_rate
+    run = run_learning(plant, "slow")
+    assert run.discard == pytest.approx(10 / s.fast_decay_rate)  # the decay, not the modulus (1.4 s)
+    w_slow = float(np.max(np.abs(np.linalg.eigvals(s.slow().A))))
+    assert run.settings.band == pytest.approx((w_slow / 10, w_slow))  # up to the slow modes (old: 0.36 rad/s)
+    assert run.settings.n_intervals == default_record(run.settings.band, 26, 0.01) > DEFAULT_INTERVALS
+    assert run.K_rel_gap <= 0.03 and run.stable and run.uncertainty.trustworthy
+    assert set(run.notes) == {"band", "discard", "record"}
+
+
+def test_the_paper_plant_keeps_its_defaults(chow_kokotovic):
+    run = run_learning(chow_kokotovic, "slow")
+    assert run.settings.n_intervals == 2000 and run.settings.band == pytest.approx((0.2325, 2.325))
+    assert run.discard == pytest.approx(10 / 46.5) and run.K_rel_gap < 2e-3  # Section 7.1: 0.1 % at eps = 0.01
+
+
+def test_an_untrustworthy_gain_warns_in_python_too():
+    from sptoolbox.errors import UncertaintyWarning
+
+    with pytest.warns(UncertaintyWarning, match=r"the data pin the learned gain only to \d+ %"):
+        run = run_learning(_kundur(), "slow", LearningSettings(band=(0.036, 0.36), n_intervals=3000, interval=0.1,
+                                                               discard=60.0, seed=2))
+    assert not run.uncertainty.trustworthy and run.K_rel_gap > 0.03
+
+
+def test_a_band_over_the_fast_modes_and_a_destabilizing_gain_warn(chow_kokotovic):
+    from sptoolbox.errors import SptoolboxWarning
+
+    with pytest.warns(SptoolboxWarning) as record:
+        run_learning(chow_kokotovic, "slow", LearningSettings(band=(100.0, 200.0)))
+    texts = [str(w.message) for w in record]
+    assert any(t.startswith("the exploration band reaches 200 rad/s, above half the fast bandwidth") for t in texts)
+    assert all(w.filename == __file__ for w in record)  # attributed to the caller, not to the library
+
+
+def test_a_rank_failure_names_the_band_and_the_record_it_needs(chow_kokotovic):
+    from sptoolbox.errors import RankError
+
+    with pytest.raises(RankError, match=r"here the band ends at 0\.05 rad/s \(as given\), so 5 unknowns need about "
+                       r"785 s of learning data: --samples 78540 at --interval 0\.01$"):
+        run_learning(chow_kokotovic, "slow", LearningSettings(band=(0.01, 0.05), n_intervals=3, discard=0.0))

@@ -193,6 +193,7 @@ def kleinman_offpolicy(
     tol: float = 1e-8,
     max_iter: int = 50,
     raise_on_max_iter: bool = True,
+    psd_rtol: float | None = None,
 ) -> KleinmanResult:
     """Run the off-policy Kleinman iteration on precomputed interval data.
 
@@ -223,6 +224,10 @@ def kleinman_offpolicy(
     raise_on_max_iter : bool, default True
         Raise :class:`ConvergenceError` when ``max_iter`` is reached without meeting the stopping rule; with
         False, return the last iterate with ``converged=False``.
+    psd_rtol : float, optional
+        Relative bound (times ``||P_k||``) below which the smallest eigenvalue of ``P_k`` counts as indefinite;
+        default the adaptive rule (1e-8, looser with a singular ``Q`` and a large residual). The jackknife's
+        refits, which measure the spread of ``K`` rather than certify ``P``, pass a looser one.
 
     Returns
     -------
@@ -342,7 +347,8 @@ def kleinman_offpolicy(
             )
         )
 
-        if min_eig < -_psd_tolerance(q_singular, history[-1].relative_residual) * P_norm:
+        tol_psd = _psd_tolerance(q_singular, history[-1].relative_residual) if psd_rtol is None else psd_rtol
+        if min_eig < -tol_psd * P_norm:
             who = "the initial gain K0" if k == 0 else f"the iterate K_{k}"
             rel = history[-1].relative_residual
             # A large residual says the regression, not the gain, is at fault; with measurement noise the endpoint

@@ -36,6 +36,8 @@ __all__ = ["GainUncertainty", "UNCERTAINTY_WARN", "jackknife_gain"]
 UNCERTAINTY_WARN = 0.03
 #: Blocks of the jackknife: enough for a spread, few enough that each block is a real stretch of the record.
 DEFAULT_BLOCKS = 8
+#: Indefiniteness a refit tolerates (times ||P||): a refit fails only when P_k is clearly indefinite.
+_REFIT_PSD_RTOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -128,8 +130,9 @@ def jackknife_gain(
     failed: list[str] = []
     for b in range(B):
         try:
+            # A P_k indefinite by round-off (a near-singular P on exact data) says nothing about the spread of K.
             res = kleinman_offpolicy(_without_block(data, edges[b], edges[b + 1]), Q, R, K, tol=tol,
-                                     max_iter=max_iter, raise_on_max_iter=False)
+                                     max_iter=max_iter, raise_on_max_iter=False, psd_rtol=_REFIT_PSD_RTOL)
         except SptoolboxError as exc:
             failed.append(f"block {b}: {str(exc).splitlines()[0]}")
             rel.append(float("inf"))

@@ -124,3 +124,48 @@ def test_learn_workers_refused_where_it_does_not_apply(capsys, argv, match):
         raise SystemExit(code)
     _, err = capsys.readouterr()
     assert exc.value.code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+# --- defaults from the plant's modes, the uncertainty, warnings (docs/theory/algorithm-1.md#plant-modes) --------
+KUNDUR = str(__import__("pathlib").Path(__file__).resolve().parents[2] / "examples/plants/kundur_two_area.json")
+
+
+def test_learn_json_reports_the_rule_the_band_and_the_uncertainty(capsys):
+    code, out, err = run(capsys, "learn", KUNDUR, "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    e = d["exploration"]
+    assert set(e["rule"]) == {"band", "discard", "record"}
+    assert "0.25 1/s" in e["rule"]["discard"] and e["band_designed"][1] == pytest.approx(3.3444, rel=1e-4)
+    assert e["band"] == e["band_drawn"] and e["band_designed"][0] <= e["band_drawn"][0]
+    assert e["band_drawn"][1] <= e["band_designed"][1]
+    assert d["discard"] == pytest.approx(40.0) and d["samples"] == 6106
+    u = d["uncertainty"]
+    assert u["K_rel"] < u["threshold"] == 0.03 and u["n_blocks"] == 8 and not u["failed"]
+    assert d["gap"]["K_rel"] <= 0.03 and d["certificate"]["stable"] is True
+    assert "uncertainty_s" in d["timings"]
+
+
+def test_given_settings_leave_no_rule_behind(capsys):
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--band", "0.2,2", "--samples", "500", "--discard",
+                         "0.5", "--json")
+    assert code == 0, err
+    e = json.loads(out)["exploration"]
+    assert e["rule"] == {} and e["band_designed"] == [0.2, 2.0]
+
+
+def test_warnings_are_one_line_without_the_library_path(capsys):
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--band", "100,200")
+    assert code == 0
+    lines = err.strip().splitlines()
+    assert lines and all(line.startswith("warning: ") for line in lines), err
+    assert any("above half the fast bandwidth" in line for line in lines)
+    assert "sptoolbox/" not in err and ".py" not in err  # the message, not the source line of the library
+    assert "<- see warning" in out
+
+
+def test_certify_keeps_the_plain_verdict_keys(capsys):
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--certify", "--json")
+    assert code == 0, err
+    c = json.loads(out)["certificate"]
+    assert {"stable", "max_real_pole", "method"} <= set(c)
