@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .._core._warn import warn
-from ..errors import DataError, ModelError, RankError, SptoolboxWarning, UncertaintyWarning
+from ..errors import ConvergenceError, DataError, ModelError, RankError, SptoolboxWarning, UncertaintyWarning
 from ..learn import UNCERTAINTY_WARN, GainUncertainty
 from ..models import Design, NetworkPlant, Plant
 from ..sim import Trajectory
@@ -154,6 +154,15 @@ def run_experiment(
     t1 = time.perf_counter()
     try:
         est, observer = spec.fit(plant, setup, traj, settings, discard)
+    except ConvergenceError as exc:
+        text = str(exc).splitlines()[0]
+        if "P_0 is indefinite" not in text:
+            raise
+        # The experiment checked that the behaviour gain stabilizes the plant, so the data are at fault.
+        raise ConvergenceError(
+            f"{text}; here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start "
+            f"(--discard, now {discard:.3g} s), lengthen the record (--samples, now {settings.n_intervals}) or move "
+            f"the band (--band, now {settings.band[0]:.3g},{settings.band[1]:.3g} rad/s)", exc.history) from None
     except RankError as exc:
         # The learner sees only the data; the experiment knows the band and the plant's modes behind it.
         unknowns = n_unknowns(*setup.dims)
