@@ -31,7 +31,9 @@ class Certificate:
     gain_kind : str
         ``"slow"`` (``u = -K y``) or ``"full"`` (``u = -K [y; z]``).
     K : ndarray of shape (m, r) or (m, n)
+        The gain on ``y`` (slow) or ``[y; z]`` (full).
     K_full : ndarray of shape (m, n)
+        The same gain on ``[y; z]``.
     stable : bool or None
         Verdict at ``eps``: ``True`` only with a re-checked Lyapunov certificate that the eigenvalues
         confirm, ``False`` only when the LMI is infeasible and an eigenvalue has Re >= 0, ``None``
@@ -70,6 +72,11 @@ class Certificate:
     seconds : float
     margin : float
         Strictness margin imposed in the LMIs.
+    timings : dict
+        Seconds per problem.
+    transform : ndarray of shape (n, n) or None
+        ``Tcal = [T; G]`` when the gains are reported on the original ``x`` of a ``kind = "lti"`` plant
+        (``certify(..., in_x=True)``): :meth:`to_dict` then gives ``K`` (full) and ``K_full`` as ``K Tcal``.
     """
 
     eps: float
@@ -101,6 +108,12 @@ class Certificate:
     seconds: float = 0.0
     margin: float = MARGIN
     timings: dict[str, float] = field(default_factory=dict)
+    transform: np.ndarray | None = None
+
+    @property
+    def state_coordinates(self) -> str:
+        """Coordinates of the reported full-state gains: ``"x"`` (the model file's) or ``"[y; z]"``."""
+        return "[y; z]" if self.transform is None else "x"
 
     # ------------------------------------------------------------------ headline numbers
     @property
@@ -244,8 +257,9 @@ class Certificate:
             "n_fast": self.n_fast,
             "n_inputs": self.n_inputs,
             "gain_kind": self.gain_kind,
-            "K": self.K,
-            "K_full": self.K_full,
+            "K": self.K if self.transform is None or self.gain_kind == "slow" else self.K @ self.transform,
+            "K_full": self.K_full if self.transform is None else self.K_full @ self.transform,
+            "state_coordinates": self.state_coordinates,
             "stable": self.stable,
             "status": self.status,
             "method": self.method,
@@ -285,6 +299,7 @@ class Certificate:
             "suboptimality_vs_Jbar": self.suboptimality_vs_Jbar,
             "suboptimality_vs_full": self.suboptimality_vs_full,
             "cost_initial_state": self.weights.initial_state,
+            "J_convention": self.weights.convention,
             "eps_khalil": self.khalil.value,
             "eps_khalil_note": self.khalil.note,
             "khalil_constants": {k: getattr(self.khalil, k) for k in ("a1", "a2", "b1", "b2", "gamma")},
@@ -310,7 +325,8 @@ class Certificate:
 
     def __str__(self) -> str:
         es, eb, d = self.eps_star_result, self.eps_bar_result, self.decay
-        kind = "u = -K y (slow-state gain)" if self.gain_kind == "slow" else "u = -K [y; z] (full-state gain)"
+        kind = "u = -K y (slow-state gain)" if self.gain_kind == "slow" else (
+            "u = -K [y; z] (full-state gain)" if self.transform is None else "u = -K x (full-state gain)")
         name = f" '{self.system_name}'" if self.system_name else ""
         verdict = {True: "STABLE", False: "UNSTABLE", None: "NO VERDICT"}[self.stable]
         agree = {True: "stable", False: "unstable", None: "marginal"}[self.stable_eigenvalues]
@@ -350,7 +366,7 @@ class Certificate:
             lines.append(f"  vs Jbar           {fmt(self.J_slow, 6)}  ({_pct(self.suboptimality_vs_Jbar)})")
         if self.J_full is not None:
             lines.append(f"  vs full optimum   {fmt(self.J_full, 6)}  ({_pct(self.suboptimality_vs_full)})")
-        lines.append(f"  cost initial state {self.weights.initial_state}")
+        lines.append(f"  cost initial state {self.weights.convention or self.weights.initial_state}")
         for note in self.notes:
             lines.append(f"  note: {note}")
         return "\n".join(lines)

@@ -72,6 +72,7 @@ def certify(
     eps_bar_max: float = 1e3,
     max_pieces: int = 16,
     time_limit: float | None = 120.0,
+    in_x: bool = False,
 ) -> Certificate:
     """Certify a gain on the full eps-plant: stability, eps*, LMI eps_bar, cost bounds, Khalil's bound.
 
@@ -80,12 +81,14 @@ def certify(
     system : SingularlyPerturbedSystem or Plant
         A :class:`~sptoolbox.models.Plant` also supplies ``Q``, ``R``, ``x0``, ``Q_full`` from its design.
     K : array_like of shape (m, r) or (m, n)
-        Slow-state gain (``u = -K y``) or full-state gain on ``[y; z]``; see ``gain``.
+        Slow-state gain (``u = -K y``) or full-state gain on ``[y; z]`` (on ``x`` with ``in_x``); see ``gain``.
     Q : array_like of shape (r, r), optional
         Slow weight (Jbar; ``Q_full = T' Q T`` unless given). Default: the plant's, else identity.
     R : array_like of shape (m, m), optional
     x0 : array_like of shape (n,), optional
-        Initial state of the costs; without one they are expectations over ``x0 ~ N(0, I)``.
+        Initial state of the costs on ``[y; z]``. Default: the plant's design ``x0``; without one the costs are
+        expectations over ``x0 ~ N(0, I)`` in the model file's coordinates (the original ``x`` of a
+        ``kind = "lti"`` plant, i.e. ``[y; z]`` with covariance ``Tcal Tcal'``; ``[y; z]`` otherwise).
     Q_full : array_like of shape (n, n), optional
         Weight of the cost on the full plant.
     eps : float, optional
@@ -108,6 +111,10 @@ def certify(
         Most intervals in the eps_bar cover (1: the single-interval GDB certificate only).
     time_limit : float or None
         Wall-clock budget in seconds for all LMI solves; searches stop early (keeping what is proven).
+    in_x : bool
+        For a ``kind = "lti"`` plant: a full-state ``K`` is on the model file's original state ``x`` (as
+        ``sptoolbox reference`` prints it), and the certificate reports ``K`` and ``K_full`` on ``x``
+        (``Certificate.state_coordinates``). What ``sptoolbox certify`` uses; no effect on explicit SP plants.
 
     Returns
     -------
@@ -130,6 +137,9 @@ def certify(
     if gain not in ("auto", "slow", "full"):
         raise ModelError(f"gain must be 'auto', 'slow' or 'full'; found {gain!r}")
     loop = closed_loop_of(sys_, K, gain)
+    Tcal = plant.transform if in_x and plant is not None and plant.decomposition is not None else None
+    if Tcal is not None and loop.kind == "full":
+        loop = closed_loop_of(sys_, plant.gain_from_original(loop.K), "full")
     w = resolve_weights(sys_, plant, Q=Q, R=R, x0=x0, Q_full=Q_full)
     notes: list[str] = []
     timings: dict[str, float] = {}
@@ -195,7 +205,7 @@ def certify(
     elif use_lmi:
         notes.append("F0 or F22 is not Hurwitz: no interval (0, eps_bar] can be stable, eps_bar LMI skipped")
 
-    J_on_full = cost_of_gain(sys_, loop.K_full, w.Q_full, w.R, x0=w.x0)
+    J_on_full = cost_of_gain(sys_, loop.K_full, w.Q_full, w.R, S0=w.S0)
     cb_val = None if cb is None else cb.value
     if cb_val is not None and np.isfinite(J_on_full) and cb_val < J_on_full * (1 - 1e-8):
         notes.append(f"the guaranteed-cost bound {cb_val:.6g} is below the exact cost {J_on_full:.6g}: inconsistent")
@@ -203,7 +213,8 @@ def certify(
     if w.defaulted:
         notes.append(f"{' and '.join(w.defaulted)} not given: identity weight(s) used for the costs")
     if plant is not None and plant.decomposition is not None and loop.kind == "full":
-        notes.append("the full-state gain acts on the SP coordinates [y; z] = [T; G] x")
+        notes.append("the full-state gain was read in the model file's coordinates x ([y; z] = [T; G] x inside)"
+                     if Tcal is not None else "the full-state gain acts on the SP coordinates [y; z] = [T; G] x")
 
     kb = khalil_bound(loop)
     return Certificate(
@@ -236,6 +247,7 @@ def certify(
         seconds=time.perf_counter() - t0,
         margin=margin,
         timings=timings,
+        transform=Tcal,
     )
 
 
@@ -265,11 +277,11 @@ def _references(
     sys_: SingularlyPerturbedSystem, w: Weights, loop: ClosedLoop, notes: list[str]
 ) -> tuple[float | None, float | None]:
     """Jbar and the full optimum; ``None`` (with a note) when the ARE assumptions fail."""
-    y0 = None if w.x0 is None else sys_.T @ w.x0
+    T = sys_.T
     out: list[float | None] = []
     for label, fn in (
-        ("Jbar", lambda: slow_lqr(sys_, w.Q, w.R, y0=y0).J),
-        ("full optimum", lambda: full_lqr(sys_, w.Q_full, w.R, x0=w.x0).J),
+        ("Jbar", lambda: slow_lqr(sys_, w.Q, w.R, S0=T @ w.S0 @ T.T).J),
+        ("full optimum", lambda: full_lqr(sys_, w.Q_full, w.R, S0=w.S0).J),
     ):
         try:
             out.append(float(fn()))

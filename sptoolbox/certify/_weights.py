@@ -27,9 +27,13 @@ class Weights:
         Weight of the cost on the full plant (``T' Q T`` unless given).
     x0 : ndarray of shape (n,) or None
     S0 : ndarray of shape (n, n)
-        ``x0 x0'``, or the identity (expected cost over ``x0 ~ N(0, I)``) without ``x0``.
+        ``x0 x0'``, or without ``x0`` the covariance on ``[y; z]`` of ``x0 ~ N(0, I)`` in the model file's
+        coordinates (``Tcal Tcal'`` for a ``kind = "lti"`` plant, :attr:`Plant.initial_covariance`; the identity
+        for an explicit SP plant or a bare system).
     defaulted : tuple of str
         Which of Q, R took the identity default.
+    convention : str
+        :attr:`initial_state` in full words, naming the coordinates (the ``J_convention`` of the outputs).
     """
 
     Q: np.ndarray
@@ -38,6 +42,7 @@ class Weights:
     x0: np.ndarray | None
     S0: np.ndarray
     defaulted: tuple[str, ...]
+    convention: str = ""
 
     @property
     def initial_state(self) -> str:
@@ -75,10 +80,17 @@ def resolve_weights(
         R_ = weight_matrix(R, m, "R", definite=True)
     T = system.T
     Qf = T.T @ Q_ @ T if Q_full is None else weight_matrix(Q_full, n, "Q_full", definite=False)
+    given_x0 = x0 is not None
     if x0 is None and design is not None:
         x0 = design.x0
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float).ravel()
         check_length(x0, n, "x0")
-    S0 = np.eye(n) if x0 is None else np.outer(x0, x0)
-    return Weights(Q=Q_, R=R_, Q_full=Qf, x0=x0, S0=S0, defaulted=tuple(defaulted))
+        S0 = np.outer(x0, x0)
+        convention = "from the given x0 (on [y; z])" if given_x0 or plant is None else plant.cost_convention
+    elif plant is not None:
+        # x0 ~ N(0, I) in the model file's coordinates: the original x of a kind = "lti" file
+        S0, convention = plant.transform @ plant.transform.T, plant.cost_convention
+    else:
+        S0, convention = np.eye(n), "expected over x0 ~ N(0, I) on [y; z]"
+    return Weights(Q=Q_, R=R_, Q_full=Qf, x0=x0, S0=S0, defaulted=tuple(defaulted), convention=convention)

@@ -66,22 +66,15 @@ def register(sub: Any) -> None:
     q.set_defaults(func=_cmd_qsize)
 
 
-def _gain_on_sp_coordinates(plant: Any, K: Any, kind: str) -> tuple[Any, str | None]:
-    """A full-state gain for an LTI plant is read in its original coordinates x, as `reference` prints it."""
-    import numpy as np
-
-    s = plant.system
-    is_full = kind == "full" or (kind == "auto" and K.shape[1] == s.n_states)
-    if plant.decomposition is None or not is_full:
-        return K, None
-    return K @ np.linalg.inv(plant.transform), "the full-state gain was read in the plant's coordinates x"
-
-
 def certificate_dict(plant: Any, K: Any, *, eps: float | None = None, **kwargs: Any) -> dict[str, Any]:
-    """``certify(plant, K).to_dict()``: what ``learn ... --certify`` attaches under ``certificate``."""
+    """``certify(plant, K, in_x=True).to_dict()``: what ``learn ... --certify`` attaches under ``certificate``.
+
+    A full-state gain of a ``kind = "lti"`` plant is on the model file's coordinates x (as ``learn --learner full``
+    learns it and ``reference`` prints it), and so are the reported ``K`` and ``K_full``.
+    """
     from ..certify import certify
 
-    return certify(plant, K, eps=eps, **kwargs).to_dict()
+    return certify(plant, K, eps=eps, in_x=True, **kwargs).to_dict()
 
 
 def _cmd_certify(args: argparse.Namespace) -> int:
@@ -94,17 +87,12 @@ def _cmd_certify(args: argparse.Namespace) -> int:
         from ..certify._closed_loop import resolve_system
 
         resolve_system(plant)
-    K, note = _gain_on_sp_coordinates(plant, K, args.gain_kind)
-    cert = certify(plant, K, gain=args.gain_kind, lmi=not args.no_lmi, time_limit=args.time_limit)
+    # A full-state gain of a kind = "lti" plant is read, and reported, in the model file's coordinates x.
+    cert = certify(plant, K, gain=args.gain_kind, lmi=not args.no_lmi, time_limit=args.time_limit, in_x=True)
     if args.json:
-        data = cert.to_dict()
-        if note:
-            data["notes"].append(note)
-        print_json(data)
+        print_json(cert.to_dict())
     else:
         print(cert)
-        if note:
-            print(f"  note: {note}")
     return EXIT_OK if cert.stable is not None else EXIT_FAILED
 
 

@@ -69,9 +69,11 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     if "dK_first_order" in data:
         rows.append(("dK first order (Thm 2)", fmt_matrix(data["dK_first_order"])))
         rows.append(("K of exact slow model", fmt_matrix(data["K_exact_slow"])))
+    no_x0 = " (no x0 in the design table)" if plant.design.x0 is None else ""
+    rows.append(("costs", data["J_convention"] + no_x0))
+    if plant.decomposition is not None:
+        rows.append(("full-state gains", "on the model file's x (u = -K x)"))
     notes = []
-    if plant.design.x0 is None:
-        notes.append("costs are expected values over x0 ~ N(0, I) (no x0 in the design table)")
     if "Q_full" in plant.design.defaults:
         notes.append("Q_full = T'QT (no weight on z): the fast gain is zero, composite = slow design")
     if {"Q", "R"} & set(plant.design.defaults):

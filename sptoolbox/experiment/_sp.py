@@ -121,29 +121,34 @@ def judge_sp(plant: Plant, learner_kind: LearnerKind, K: np.ndarray, *, in_x: bo
 
     With ``in_x`` (the experiment's convention), a full-state gain of a ``kind = "lti"`` plant is on the
     original ``x``: judged on ``[y; z]``, reported (reference and gap) on ``x``. Without it, on ``[y; z]``.
+    Either way the costs are from the design's ``x0`` or expected over ``x0 ~ N(0, I)`` in the model file's
+    coordinates (``x`` for ``kind = "lti"``, :attr:`Plant.initial_covariance`); ``extra["J_convention"]``
+    says which.
     """
     from ..reference import cost_of_gain, full_lqr, slow_gain_cost, slow_lqr, slow_to_full_gain
 
     s, d = plant.system, plant.design
+    x0, S0 = d.x0, plant.initial_covariance
     K = np.asarray(K, dtype=float)
     Tcal = transform(plant) if in_x and learner_kind != "slow" else None
-    K_yz = K if Tcal is None else K @ np.linalg.inv(Tcal)
+    K_yz = K if Tcal is None else plant.gain_from_original(K)
     if learner_kind == "slow":
         ref = slow_lqr(s, d.Q, d.R).K
-        J = slow_gain_cost(s, K_yz, d.Q, d.R, x0=d.x0)
-        J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=d.x0)
+        J = slow_gain_cost(s, K_yz, d.Q, d.R, x0=x0, S0=S0)
+        J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=x0, S0=S0)
         K_full = slow_to_full_gain(s, K_yz)
     else:
         ref = full_lqr(s, d.Q_full, d.R_full).K
-        J = cost_of_gain(s, K_yz, d.Q_full, d.R_full, x0=d.x0)
-        J_ref = cost_of_gain(s, ref, d.Q_full, d.R_full, x0=d.x0)
+        J = cost_of_gain(s, K_yz, d.Q_full, d.R_full, x0=x0, S0=S0)
+        J_ref = cost_of_gain(s, ref, d.Q_full, d.R_full, x0=x0, S0=S0)
         K_full = K_yz
     full = s.full()
     stable, max_re = closed_loop_margin(full.A - full.B @ K_full)
     if Tcal is not None:
-        ref = ref @ Tcal
+        ref = plant.gain_to_original(ref)
     return Verdict(reference_K=ref, K_rel_gap=float(np.linalg.norm(K - ref) / np.linalg.norm(ref)), J_on_full=J,
-                   J_reference=J_ref, stable=stable, max_real_pole=max_re)
+                   J_reference=J_ref, stable=stable, max_real_pole=max_re,
+                   extra={"J_convention": plant.cost_convention})
 
 
 def judge(plant: Plant, learner_kind: LearnerKind, K: np.ndarray) -> dict[str, Any]:
@@ -159,7 +164,7 @@ def judge(plant: Plant, learner_kind: LearnerKind, K: np.ndarray) -> dict[str, A
     -------
     dict
         :meth:`Verdict.as_dict`: ``reference_K``, ``K_rel_gap``, ``J_on_full``, ``J_reference``, ``stable``,
-        ``max_real_pole``, ``extra`` (empty here).
+        ``max_real_pole``, ``extra`` (``J_convention``: how the costs treat the initial state).
     """
     return judge_sp(plant, learner_kind, K, in_x=False).as_dict()
 

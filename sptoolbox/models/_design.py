@@ -28,7 +28,8 @@ class Design:
     R : ndarray of shape (m, m)
         Input weight (PD).
     x0 : ndarray of shape (n,) or None
-        Initial state; ``None`` means costs are expected values over ``x0 ~ N(0, I)``.
+        Initial state; ``None`` means costs are expected values over ``x0 ~ N(0, I)`` in the model file's
+        coordinates (see :attr:`Plant.initial_covariance`).
     K0 : ndarray of shape (m, r) or None
         Initial stabilizing slow-state gain (for learning).
     Q_full : ndarray of shape (n, n)
@@ -144,9 +145,43 @@ class Plant:
             return np.eye(self.system.n_states)
         return self.decomposition.transform
 
+    @property
+    def state_coordinates(self) -> str:
+        """The coordinates of the model file's state: ``"x"`` for ``kind = "lti"``, ``"[y; z]"`` otherwise."""
+        return "[y; z]" if self.decomposition is None else "x"
+
+    @property
+    def initial_covariance(self) -> np.ndarray | None:
+        """Covariance on ``[y; z]`` of the random initial state of every cost; ``None`` when the design has ``x0``.
+
+        Costs without ``x0`` are expected values over ``x0 ~ N(0, I)`` in the model file's coordinates: for
+        ``kind = "lti"`` that is the original state ``x``, so ``[y; z] = Tcal x`` has covariance ``Tcal Tcal'``
+        (``Tcal = [T; G]``); for an explicit SP plant it is the identity. Pass it as ``S0`` to the cost
+        functions of :mod:`sptoolbox.reference` beside ``x0=plant.design.x0``.
+
+        Returns
+        -------
+        ndarray of shape (n, n) or None
+        """
+        if self.design.x0 is not None:
+            return None
+        Tcal = self.transform
+        return Tcal @ Tcal.T
+
+    @property
+    def cost_convention(self) -> str:
+        """How the costs of this plant treat the initial state, in words (the ``J_convention`` of the outputs)."""
+        if self.design.x0 is not None:
+            return f"from the model file's x0 (in its coordinates {self.state_coordinates})"
+        return f"expected over x0 ~ N(0, I) in the model file's coordinates {self.state_coordinates}"
+
     def gain_to_original(self, K_full: np.ndarray) -> np.ndarray:
-        """Express a full-state gain on ``[y; z]`` as a gain on the original state ``x``."""
+        """Express a full-state gain on ``[y; z]`` as a gain on the original state ``x`` (``K_x = K Tcal``)."""
         return np.asarray(K_full) @ self.transform
+
+    def gain_from_original(self, K_x: np.ndarray) -> np.ndarray:
+        """Express a full-state gain on the original state ``x`` as a gain on ``[y; z]`` (``K = K_x Tcal^-1``)."""
+        return np.linalg.solve(self.transform.T, np.asarray(K_x, dtype=float).T).T
 
     def with_eps(self, eps: float) -> Plant:
         """The same plant and design with the system's eps replaced."""

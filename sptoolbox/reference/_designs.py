@@ -22,7 +22,9 @@ __all__ = [
 ]
 
 
-def slow_lqr(system: SingularlyPerturbedSystem, Q: Any, R: Any, *, y0: Any = None) -> LQRSolution:
+def slow_lqr(
+    system: SingularlyPerturbedSystem, Q: Any, R: Any, *, y0: Any = None, S0: Any = None
+) -> LQRSolution:
     """Ideal reduced design: LQR on the slow model ``(As, Bs)`` (the paper's Section 3).
 
     Parameters
@@ -32,6 +34,9 @@ def slow_lqr(system: SingularlyPerturbedSystem, Q: Any, R: Any, *, y0: Any = Non
     R : float or array_like of shape (m, m)
     y0 : array_like of shape (r,), optional
         For ``Jbar = y0' Pbar y0``; without it ``Jbar = trace(Pbar)``.
+    S0 : array_like of shape (r, r), optional
+        Covariance of a random ``y0``: ``Jbar = trace(S0 Pbar)`` (e.g. ``T Tcal Tcal' T'`` for
+        ``x0 ~ N(0, I)`` in the coordinates of a ``kind = "lti"`` file). Not together with ``y0``.
 
     Returns
     -------
@@ -49,10 +54,12 @@ def slow_lqr(system: SingularlyPerturbedSystem, Q: Any, R: Any, *, y0: Any = Non
     slow = system.slow()
     Q_ = weight_matrix(Q, system.n_slow, "Q", definite=False)
     R_ = weight_matrix(R, system.n_inputs, "R", definite=True)
-    return lqr(slow.A, slow.B, Q_, R_, x0=y0, name="the slow model (As, Bs)")
+    return lqr(slow.A, slow.B, Q_, R_, x0=y0, S0=S0, name="the slow model (As, Bs)")
 
 
-def full_lqr(system: SingularlyPerturbedSystem, Q_full: Any, R: Any, *, x0: Any = None) -> LQRSolution:
+def full_lqr(
+    system: SingularlyPerturbedSystem, Q_full: Any, R: Any, *, x0: Any = None, S0: Any = None
+) -> LQRSolution:
     """Full-order optimum: LQR on the full plant ``(A, B)`` with weight ``Q_full``.
 
     Parameters
@@ -61,6 +68,9 @@ def full_lqr(system: SingularlyPerturbedSystem, Q_full: Any, R: Any, *, x0: Any 
     Q_full : float or array_like of shape (n, n)
     R : float or array_like of shape (m, m)
     x0 : array_like of shape (n,), optional
+        For ``J = x0' P x0``; without it (and ``S0``) ``J = trace(P)``.
+    S0 : array_like of shape (n, n), optional
+        Covariance of a random ``x0`` on ``[y; z]``: ``J = trace(S0 P)`` (``Plant.initial_covariance``).
 
     Returns
     -------
@@ -70,7 +80,7 @@ def full_lqr(system: SingularlyPerturbedSystem, Q_full: Any, R: Any, *, x0: Any 
     full = system.full()
     Q_ = weight_matrix(Q_full, system.n_states, "Q_full", definite=False)
     R_ = weight_matrix(R, system.n_inputs, "R", definite=True)
-    return lqr(full.A, full.B, Q_, R_, x0=x0, name="the full plant (A, B)")
+    return lqr(full.A, full.B, Q_, R_, x0=x0, S0=S0, name="the full plant (A, B)")
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import AssumptionError, SolverError
+from ..errors import AssumptionError, DimensionError, SolverError
 
 __all__ = ["LQRSolution", "lqr", "check_stabilizable", "check_detectable"]
 
@@ -75,6 +75,7 @@ def lqr(
     N: np.ndarray | None = None,
     *,
     x0: np.ndarray | None = None,
+    S0: np.ndarray | None = None,
     name: str = "(A, B)",
 ) -> LQRSolution:
     """Continuous-time LQR: minimize the integral of ``x'Qx + 2x'Nu + u'Ru``.
@@ -88,8 +89,10 @@ def lqr(
     N : ndarray of shape (n, m), optional
         Cross weight.
     x0 : ndarray of shape (n,), optional
-        Initial state for ``J = x0' P x0``; without it ``J = trace(P)`` (expected cost for
-        ``x0 ~ N(0, I)``).
+        Initial state for ``J = x0' P x0``; without it (and without ``S0``) ``J = trace(P)`` (expected cost
+        for ``x0 ~ N(0, I)``).
+    S0 : ndarray of shape (n, n), optional
+        Covariance of a random initial state: ``J = trace(S0 P)``. Not together with ``x0``.
     name : str
         How the pair is named in error messages (e.g. ``"(As, Bs)"``).
 
@@ -111,6 +114,12 @@ def lqr(
     1.0
     """
     A, B, Q, R = (np.asarray(M, dtype=float) for M in (A, B, Q, R))
+    if x0 is not None and S0 is not None:
+        raise DimensionError("give x0 or S0, not both")
+    if S0 is not None:
+        S0 = np.asarray(S0, dtype=float)
+        if S0.shape != A.shape:
+            raise DimensionError(f"Incompatible dimensions of S0; expected {A.shape} but found {S0.shape}")
     check_stabilizable(A, B, name)
     N_ = np.zeros((A.shape[0], B.shape[1])) if N is None else np.asarray(N, dtype=float)
     # Detectability of the cost with the cross term removed (standard reduction).
@@ -127,7 +136,9 @@ def lqr(
         raise SolverError(
             f"the Riccati solution for {name} is not stabilizing (max Re pole {poles.real.max():.3g})"
         )
-    if x0 is None:
+    if S0 is not None:
+        J = float(np.sum(S0 * P))
+    elif x0 is None:
         J = float(np.trace(P))
     else:
         x0 = np.asarray(x0, dtype=float)

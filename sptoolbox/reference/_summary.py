@@ -37,7 +37,8 @@ class ReferenceSummary:
     ----------
     plant : Plant
     slow : LQRSolution
-        Kbar, Pbar, Jbar (``Jbar = y0' Pbar y0``, or ``trace(Pbar)`` without ``x0``).
+        Kbar, Pbar, Jbar (``Jbar = y0' Pbar y0``; without ``x0``, ``trace(T S0 T' Pbar)`` with
+        ``S0 = plant.initial_covariance``).
     J_slow_on_full : float
         Cost of ``u = -Kbar y`` on the full plant with the slow weights ``T'QT``
         (docs/theory/singular-perturbation.md#references).
@@ -51,6 +52,10 @@ class ReferenceSummary:
     perturbation : GainPerturbation or None
         First-order ``dK`` and the exact-slow-model gain (``None`` when the Chang decoupling
         does not converge at this eps).
+
+    Every cost is from the design's ``x0`` or, without one, the expectation over ``x0 ~ N(0, I)`` in the model
+    file's coordinates (the original ``x`` of a ``kind = "lti"`` file: ``[y; z]`` has covariance
+    ``Tcal Tcal'``); :attr:`Plant.cost_convention` says which.
     """
 
     plant: Plant
@@ -79,10 +84,11 @@ class ReferenceSummary:
             "n_slow": s.n_slow,
             "n_fast": s.n_fast,
             "n_inputs": s.n_inputs,
-            "state_coordinates": "x" if x_coords else "[y; z]",
+            "state_coordinates": p.state_coordinates,
             "x0": None if p.design.x0 is None else (p.decomposition.to_original(p.design.x0) if x_coords
                                                      else p.design.x0).tolist(),
             "cost_initial_state": "x0" if p.design.x0 is not None else "expected over x0 ~ N(0, I)",
+            "J_convention": p.cost_convention,
             "design_defaults": list(p.design.defaults),
             "As": s.slow().A.tolist(),
             "Bs": s.slow().B.tolist(),
@@ -120,18 +126,22 @@ def reference_summary(plant: Plant) -> ReferenceSummary:
     Returns
     -------
     ReferenceSummary
+        Costs from the design's ``x0`` or expected over ``x0 ~ N(0, I)`` in the model file's coordinates
+        (``x`` for ``kind = "lti"``); full-state gains in :meth:`ReferenceSummary.to_dict` on the same
+        coordinates.
     """
     from ..errors import ComputationError
 
     s, d = plant.system, plant.design
-    x0 = d.x0
+    x0, S0 = d.x0, plant.initial_covariance  # one of the two is None
     y0 = None if x0 is None else s.T @ x0
-    slow = slow_lqr(s, d.Q, d.R, y0=y0)
-    J_sf = slow_gain_cost(s, slow.K, d.Q, d.R, x0=x0)
-    J_sf_full = cost_of_gain(s, slow_to_full_gain(s, slow.K), d.Q_full, d.R_full, x0=x0)
-    full = full_lqr(s, d.Q_full, d.R_full, x0=x0)
+    S0_y = None if S0 is None else s.T @ S0 @ s.T.T
+    slow = slow_lqr(s, d.Q, d.R, y0=y0, S0=S0_y)
+    J_sf = slow_gain_cost(s, slow.K, d.Q, d.R, x0=x0, S0=S0)
+    J_sf_full = cost_of_gain(s, slow_to_full_gain(s, slow.K), d.Q_full, d.R_full, x0=x0, S0=S0)
+    full = full_lqr(s, d.Q_full, d.R_full, x0=x0, S0=S0)
     comp = composite_control(s, d.Q_full, d.R_full)
-    J_c = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0)
+    J_c = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0, S0=S0)
     try:
         pert = gain_perturbation(s, d.Q, d.R)
     except ComputationError:

@@ -45,14 +45,17 @@ def _references(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
     s, d = plant.system, plant.design
     out: dict[str, Any] = {}
     errors: list[str] = []
-    y0 = None if d.x0 is None else s.T @ d.x0
+    # Costs from x0, or expected over x0 ~ N(0, I) in the model file's coordinates (x for kind = "lti").
+    x0, S0 = d.x0, plant.initial_covariance
+    y0 = None if x0 is None else s.T @ x0
+    S0_y = None if S0 is None else s.T @ S0 @ s.T.T
     try:
-        slow = slow_lqr(s, d.Q, d.R, y0=y0)
+        slow = slow_lqr(s, d.Q, d.R, y0=y0, S0=S0_y)
     except Exception as exc:  # nothing else can be judged without Kbar
         return {"reference_error": f"slow LQR: {one_line(exc)}"}
     out.update(Kbar=slow.K.tolist(), Jbar=slow.J)
     try:
-        out["J_slow_on_full"] = slow_gain_cost(s, slow.K, d.Q, d.R, x0=d.x0)
+        out["J_slow_on_full"] = slow_gain_cost(s, slow.K, d.Q, d.R, x0=x0, S0=S0)
         out["J_slow_on_full_gap"] = abs(out["J_slow_on_full"] - slow.J)
     except Exception as exc:
         errors.append(f"cost of Kbar: {one_line(exc)}")
@@ -68,8 +71,8 @@ def _references(plant: Any, parts: tuple[str, ...]) -> dict[str, Any]:
     if "composite" in parts:
         try:
             comp = composite_control(s, d.Q_full, d.R_full)
-            full = full_lqr(s, d.Q_full, d.R_full, x0=d.x0)
-            out["J_composite"] = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=d.x0)
+            full = full_lqr(s, d.Q_full, d.R_full, x0=x0, S0=S0)
+            out["J_composite"] = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0, S0=S0)
             out["J_full_opt"] = full.J
             out["J_composite_gap"] = abs(out["J_composite"] - full.J)
         except Exception as exc:

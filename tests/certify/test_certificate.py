@@ -166,3 +166,24 @@ def test_certificate_is_exported():
     import sptoolbox.certify as sc
 
     assert sc.Certificate is Certificate and "certify" in sc.__all__
+
+
+def test_lti_plant_costs_over_x0_in_x_whatever_the_gain_coordinates():
+    """certify(plant, K) keeps K on [y; z] (in_x=True reads it on x); the costs are over x0 ~ N(0, I) in x."""
+    from pathlib import Path
+
+    from sptoolbox.models import load_model
+
+    plant = load_model(Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json")
+    s, d = plant.system, plant.design
+    sol = full_lqr(s, d.Q_full, d.R_full, S0=plant.initial_covariance)
+    on_sp = certify(plant, sol.K, lmi=False)
+    on_x = certify(plant, plant.gain_to_original(sol.K), lmi=False, in_x=True)
+    for cert in (on_sp, on_x):
+        assert_allclose(cert.J_on_full, sol.J, rtol=1e-9)
+        assert_allclose(cert.J_full, sol.J, rtol=1e-9)
+    assert on_sp.to_dict()["state_coordinates"] == "[y; z]"
+    assert_allclose(on_sp.to_dict()["K_full"], sol.K, rtol=1e-12)
+    assert on_x.to_dict()["state_coordinates"] == "x"
+    assert_allclose(on_x.to_dict()["K_full"], plant.gain_to_original(sol.K), rtol=1e-10, atol=1e-12)
+    assert_allclose(on_x.K_full, sol.K, rtol=1e-10, atol=1e-12)

@@ -105,3 +105,47 @@ def test_qsize(capsys):
     assert code == 2 and "learning-error" in err
     code, _, err = run(capsys, "qsize", "chow-kokotovic", "--q-min", "10", "--q-max", "1")
     assert code == 2 and "--q-min" in err
+
+
+def test_certify_lti_plant_in_x(capsys, tmp_path):
+    """`kind = "lti"`: the full-state gain is read and reported on the file's x; costs over x0 ~ N(0, I) in x."""
+    from pathlib import Path
+
+    import scipy.linalg as sla
+
+    kundur = Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json"
+    data = json.loads(kundur.read_text())
+    A, B, T = (np.array(data[k]) for k in ("A", "B", "T"))
+    Q, R = (np.array(data["design"][k]) for k in ("Q", "R"))
+    P = sla.solve_continuous_are(A, B, T.T @ Q @ T, R)  # the full LQR in x, independently of sptoolbox
+    Kx = np.linalg.solve(R, B.T @ P)
+    gain = tmp_path / "K.json"
+    gain.write_text(json.dumps({"K": Kx.tolist()}))
+    code, out, err = run(capsys, "certify", str(kundur), "--gain", str(gain), "--no-lmi", "--json")
+    assert code == 0, err
+    cert = json.loads(out)
+    assert cert["state_coordinates"] == "x" and cert["gain_kind"] == "full"
+    assert_allclose(cert["K"], Kx, rtol=1e-10, atol=1e-12)
+    assert_allclose(cert["K_full"], Kx, rtol=1e-10, atol=1e-12)
+    assert_allclose(cert["J_on_full"], np.trace(P), rtol=1e-8)  # 4.22728, not 7.98671 ([y; z] ~ N(0, I))
+    assert_allclose(cert["J_full"], np.trace(P), rtol=1e-8)
+    assert cert["J_convention"] == "expected over x0 ~ N(0, I) in the model file's coordinates x"
+    code, out, err = run(capsys, "certify", str(kundur), "--gain", str(gain), "--no-lmi")
+    assert code == 0, err
+    assert "u = -K x (full-state gain)" in out and "in the model file's coordinates x" in out
+
+
+def test_certify_lti_slow_gain_reports_k_full_in_x(capsys, tmp_path):
+    from pathlib import Path
+
+    kundur = Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json"
+    T = np.array(json.loads(kundur.read_text())["T"])
+    K0 = np.array(json.loads(kundur.read_text())["design"]["K0"])
+    gain = tmp_path / "K0.json"
+    gain.write_text(json.dumps({"K": K0.tolist()}))
+    code, out, err = run(capsys, "certify", str(kundur), "--gain", str(gain), "--no-lmi", "--json")
+    assert code == 0, err
+    cert = json.loads(out)
+    assert cert["gain_kind"] == "slow"
+    assert_allclose(cert["K"], K0)
+    assert_allclose(cert["K_full"], K0 @ T, atol=1e-12)  # u = -K0 y = -K0 T x

@@ -55,6 +55,21 @@ def test_lti_full_gains_are_in_original_coordinates(capsys, lti_file, tmp_path):
     assert json.loads(out)["J_on_full"] == pytest.approx(ref["J_full"], rel=1e-6)
 
 
+def test_lti_learned_full_gain_is_certified_on_x(capsys):
+    """`learn --learner full --certify` on a file with T: the certificate reads the learned gain on x, as it is."""
+    from pathlib import Path
+
+    kundur = Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json"
+    code, out, err = run(capsys, "learn", str(kundur), "--learner", "full", "--certify", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    cert = data["certificate"]
+    assert cert["stable"] is True and cert["state_coordinates"] == "x"  # was unstable, inf: read on [y; z]
+    assert_allclose(cert["K"], data["K"], rtol=1e-12)
+    assert cert["J_on_full"] == pytest.approx(data["J_on_full"], rel=1e-9)
+    assert data["reference"]["J_on_full"] == pytest.approx(4.22728, rel=1e-5)  # over x0 ~ N(0, I) in x
+
+
 @pytest.mark.parametrize(
     "argv, needle",
     [

@@ -83,3 +83,20 @@ def test_help_is_fast_and_lazy():
 def test_console_script_help_runs():
     proc = subprocess.run([sys.executable, "-m", "sptoolbox.cli", "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "reference" in proc.stdout
+
+
+def test_reference_lti_costs_and_labels_in_x(capsys):
+    from pathlib import Path
+
+    kundur = Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json"
+    code, out, err = run(capsys, "reference", str(kundur), "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    # the full LQR over x0 ~ N(0, I) in x (tests/reference/test_summary_coordinates.py checks it against scipy)
+    assert_allclose(data["J_full"], 4.22728, rtol=1e-5)
+    assert data["J_convention"] == "expected over x0 ~ N(0, I) in the model file's coordinates x"
+    assert data["state_coordinates"] == "x"
+    code, out, err = run(capsys, "reference", str(kundur))
+    assert code == 0, err
+    assert "expected over x0 ~ N(0, I) in the model file's coordinates x (no x0 in the design table)" in out
+    assert "on the model file's x (u = -K x)" in out
