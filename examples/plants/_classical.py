@@ -17,9 +17,10 @@ The steps a script takes:
 4. ``linearize``: the synchronizing-power matrix K = dPe/ddelta and the state-space pair (A, B);
 5. ``write_model``: the sptoolbox ``kind = "lti"`` model file (JSON).
 
-The ``kind = "lti"`` file format accepts kind, name, description, A, B, C, T (or n_slow), G, eps and a [design]
-table (Q, R, x0, K0, Q_full, R_full, K0_full); anything else is refused. State and input names therefore go into
-``description`` (and a sidecar ``*.names.json``), not into keys of their own.
+The ``kind = "lti"`` file format accepts kind, name, description, A, B, C, T (or n_slow), G, eps, the
+names ``state_names``, ``input_names`` and ``slow_names`` (one per row of T), and a [design] table (Q, R, x0, K0,
+Q_full, R_full, K0_full); anything else is refused. The names label the tables of ``sptoolbox reference``. M and D
+are not stored: B = [0; M^-1] and the omega block of A is -M^-1 D give them back.
 """
 
 from __future__ import annotations
@@ -168,13 +169,16 @@ def print_modes(A, title="eigenvalues of A"):
         print(f"  {l.real:+10.5f} {l.imag:+10.5f}j      {w:9.5f}   {zs}   {f:6.4f}   {-l.real:7.4f}")
 
 
-def write_model(path, *, name, description, A, B, T, K0, state_names, input_names, extra=None):
-    """Write a kind = "lti" JSON model file with Q = I (slow, r x r), R = I (m x m) and K0 (m x r)."""
+def write_model(path, *, name, description, A, B, T, K0, state_names, input_names, slow_names):
+    """Write a kind = "lti" JSON model file with Q = I (slow, r x r), R = I (m x m), K0 (m x r) and the names."""
     r, m = T.shape[0], B.shape[1]
     data = {
         "kind": "lti",
         "name": name,
         "description": description,
+        "state_names": list(state_names),
+        "input_names": list(input_names),
+        "slow_names": list(slow_names),
         "A": A.tolist(),
         "B": B.tolist(),
         "T": T.tolist(),
@@ -182,9 +186,6 @@ def write_model(path, *, name, description, A, B, T, K0, state_names, input_name
     }
     path = Path(path)
     path.write_text(json.dumps(data, indent=1) + "\n")
-    names = {"state_names": state_names, "input_names": input_names,
-             "slow_names": [f"y{i + 1}" for i in range(r)], **(extra or {})}
-    path.with_suffix(".names.json").write_text(json.dumps(names, indent=1) + "\n")
     return path
 
 

@@ -186,9 +186,8 @@ def main(argv=None):
             "u = [" + ", ".join(input_names) + "] (pu on 100 MVA); y = T x = [" + ", ".join(slow) + "]; "
             "M_i = 2H_i*9/(2 pi 60), D_i = 0.5 M_i. Made by examples/plants/make_kundur.py.")
     write_model(args.out, name="kundur-two-area", description=desc, A=A, B=B, T=T, K0=K0,
-                state_names=state_names, input_names=input_names,
-                extra={"slow_names": slow, "M": M.tolist(), "D": s["D"].tolist()})
-    print(f"wrote {args.out} (and {args.out.with_suffix('.names.json').name})")
+                state_names=state_names, input_names=input_names, slow_names=slow)
+    print(f"wrote {args.out}")
 
     try:
         from sptoolbox.models import decompose

@@ -171,8 +171,8 @@ def main(argv=None):
             "loads, linearized. x = [" + ", ".join(state_names) + "] (rad, rad/s); u = [" + ", ".join(input_names)
             + "] (pu on 100 MVA); y = T x = [" + ", ".join(slow) + "]. Made by examples/plants/make_three_area.py.")
     write_model(args.out, name="three-area", description=desc, A=A, B=B, T=T, K0=K0, state_names=state_names,
-                input_names=input_names, extra={"slow_names": slow, "M": M.tolist(), "D": s["D"].tolist()})
-    print(f"wrote {args.out} (and {args.out.with_suffix('.names.json').name})")
+                input_names=input_names, slow_names=slow)
+    print(f"wrote {args.out}")
 
     try:
         from sptoolbox.models import decompose

@@ -50,25 +50,34 @@ def _cmd_reference(args: argparse.Namespace) -> int:
         print_json(data)
         return EXIT_OK
     s = plant.system
+    names = data["names"]
+
+    def gain(label: str, K: Any, columns: str) -> list[tuple[str, str]]:
+        # With names from the model file, a gain is a labelled block (rows: inputs; columns: states or slow
+        # states); without them, one line as always.
+        if not plant.has_names:
+            return [(label, fmt_matrix(K))]
+        return _labelled(label, K, names["inputs"], names[columns])
+
     rows = [
         ("plant", f"{plant.name} ({plant.source}); r = {s.n_slow} slow, {s.n_fast} fast, m = {s.n_inputs}"),
         ("eps", f"{s.eps:g}"),
         ("eig slow model As", fmt_eigs(data["eig_slow"])),
         ("eig fast A22/eps", fmt_eigs(data["eig_fast"])),
-        ("Kbar (slow LQR)", fmt_matrix(data["K_slow"])),
+        *gain("Kbar (slow LQR)", data["K_slow"], "slow"),
         ("Jbar", f"{data['J_slow']:.6g}"),
         (
             "J of Kbar on full plant",
             f"{data['J_slow_on_full']:.6g}" if data["J_slow_on_full"] != "inf" else "inf",
         ),
-        ("K full LQR", fmt_matrix(data["K_full"])),
+        *gain("K full LQR", data["K_full"], "states"),
         ("J full optimum", f"{data['J_full']:.6g}"),
-        ("K composite", fmt_matrix(data["K_composite"])),
+        *gain("K composite", data["K_composite"], "states"),
         ("J composite", f"{data['J_composite']:.6g}" if data["J_composite"] != "inf" else "inf"),
     ]
     if "dK_first_order" in data:
-        rows.append(("dK first order (Thm 2)", fmt_matrix(data["dK_first_order"])))
-        rows.append(("K of exact slow model", fmt_matrix(data["K_exact_slow"])))
+        rows += gain("dK first order (Thm 2)", data["dK_first_order"], "slow")
+        rows += gain("K of exact slow model", data["K_exact_slow"], "slow")
     no_x0 = " (no x0 in the design table)" if plant.design.x0 is None else ""
     rows.append(("costs", data["J_convention"] + no_x0))
     if plant.decomposition is not None:
@@ -82,6 +91,20 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"  note: {note}")
     return EXIT_OK
+
+
+def _labelled(label: str, K: Any, row_names: list[str], column_names: list[str]) -> list[tuple[str, str]]:
+    """Table rows of a gain ``u = -K v`` with named rows (inputs) and columns (the entries of v).
+
+    The first row is ``label`` with the column names; each further row (empty key) is one input.
+    """
+    cells = [[f"{x:.5g}" for x in row] for row in K]
+    first = max(len(n) for n in row_names)
+    widths = [max(len(c), *(len(r[j]) for r in cells)) for j, c in enumerate(column_names)]
+    head = " " * first + "".join(f"  {c:>{w}}" for c, w in zip(column_names, widths, strict=True))
+    body = [(("", f"{n:<{first}}" + "".join(f"  {c:>{w}}" for c, w in zip(r, widths, strict=True))))
+            for n, r in zip(row_names, cells, strict=True)]
+    return [(label, head), *body]
 
 
 def _network_reference(plant: Any, args: argparse.Namespace) -> int:

@@ -50,6 +50,44 @@ def check_model_table(
     return design_raw
 
 
+def check_names(value: Any, key: str, count: int, what: str, source: str) -> tuple[str, ...]:
+    """A model file's ``state_names`` / ``input_names`` / ``slow_names``: a list of ``count`` non-empty strings.
+
+    Parameters
+    ----------
+    value : object
+        What the file holds under ``key``.
+    key : str
+        The key, for the message.
+    count : int
+        How many names the plant needs.
+    what : str
+        One name per what (``"state"``, ``"input"``, ``"slow state"``), for the message.
+    source : str
+        The file, for the message.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ModelFileError
+        One line starting with ``source`` and naming ``key``.
+    """
+    if not isinstance(value, list | tuple):
+        raise ModelFileError(
+            f"{source}: {key} must be a list of {count} strings, one per {what}; found {type(value).__name__}"
+        )
+    if len(value) != count:
+        raise ModelFileError(f"{source}: {key} has {len(value)} name(s); expected {count}, one per {what}")
+    for i, name in enumerate(value):
+        if not isinstance(name, str) or not name.strip():
+            found = repr(name) if isinstance(name, str) else type(name).__name__
+            raise ModelFileError(f"{source}: {key}[{i}] must be a non-empty string; found {found}")
+    return tuple(value)
+
+
 def check_eps(eps: Any) -> float:
     """Validate the singular-perturbation parameter: a finite number > 0."""
     if isinstance(eps, bool) or not isinstance(eps, int | float | np.floating | np.integer):

@@ -127,6 +127,14 @@ class Plant:
     source : str
         Where the plant came from (path or ``builtin:<name>``).
     description : str
+    raw : dict
+        The file's content as read.
+    state_names : tuple of str or None
+        One name per state of the model file (``x`` for ``kind = "lti"``, ``[y; z]`` otherwise), if it gave them.
+    input_names : tuple of str or None
+        One name per input, if the file gave them.
+    slow_names : tuple of str or None
+        One name per slow state ``y = T x`` (``kind = "lti"`` with ``T`` only), if the file gave them.
     """
 
     system: SingularlyPerturbedSystem
@@ -137,6 +145,37 @@ class Plant:
     source: str = ""
     description: str = ""
     raw: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+    state_names: tuple[str, ...] | None = None
+    input_names: tuple[str, ...] | None = None
+    slow_names: tuple[str, ...] | None = None
+
+    @property
+    def names(self) -> dict[str, list[str]]:
+        """Names of the states, inputs and slow states, the file's or the defaults.
+
+        The defaults are those of the data files: ``x1..xn``, ``u1..um``, ``y1..yr``. The slow states of an
+        explicit SP plant are its first ``r`` states, so they take the first ``r`` state names.
+
+        Returns
+        -------
+        dict
+            ``states`` (n names), ``inputs`` (m), ``slow`` (r).
+        """
+        s = self.system
+        states = list(self.state_names or (f"x{i + 1}" for i in range(s.n_states)))
+        if self.slow_names is not None:
+            slow = list(self.slow_names)
+        elif self.decomposition is None and self.state_names is not None:
+            slow = states[: s.n_slow]
+        else:
+            slow = [f"y{i + 1}" for i in range(s.n_slow)]
+        inputs = list(self.input_names or (f"u{i + 1}" for i in range(s.n_inputs)))
+        return {"states": states, "inputs": inputs, "slow": slow}
+
+    @property
+    def has_names(self) -> bool:
+        """Whether the model file named any of its states, inputs or slow states."""
+        return any(v is not None for v in (self.state_names, self.input_names, self.slow_names))
 
     @property
     def transform(self) -> np.ndarray:

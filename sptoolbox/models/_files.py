@@ -3,9 +3,10 @@
 Schema (docs/models.md#model-files)::
 
     kind = "singularly_perturbed"      # eps, A11, A12, A21, A22, B1, B2, optional C
-    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps)
+    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps, slow_names with T)
     name = "..."                       # optional
     description = "..."                # optional
+    state_names = [...]                # optional, one string per state; input_names: one per input
     [design]                           # optional: Q, R, x0, K0, Q_full, R_full, K0_full
 
 Matrices are nested lists (rows); a scalar is accepted for a 1 x 1 matrix and, for
@@ -25,7 +26,7 @@ import numpy as np
 
 from .._core._io import write_atomic
 from ..errors import ModelError, ModelFileError, SptoolboxError
-from ._checks import as_matrix, check_model_table
+from ._checks import as_matrix, check_model_table, check_names
 from ._decompose import decompose
 from ._design import Design, Plant
 from ._network import NetworkPlant, network25_model, network_to_dict, parse_network
@@ -36,9 +37,10 @@ __all__ = ["load_model", "parse_model", "save_model", "model_to_dict", "dumps_to
 _SP_KEYS = {"A11", "A12", "A21", "A22", "B1", "B2", "eps"}
 _LTI_KEYS = {"A", "B"}
 _COMMON = {"kind", "name", "description", "design", "C"}
+_NAMES = {"state_names", "input_names"}
 _OPTIONAL = {
-    "singularly_perturbed": set(),
-    "lti": {"n_slow", "T", "G", "eps"},
+    "singularly_perturbed": set(_NAMES),
+    "lti": {"n_slow", "T", "G", "eps", "slow_names"} | _NAMES,
 }
 
 # Paper Section 7.1 (plant of Chow & Kokotovic 1976); Section 7.3 adds C.
@@ -153,7 +155,20 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         source=source,
         description=data.get("description", ""),
         raw=dict(data),
+        **_names(data, system, source),
     )
+
+
+def _names(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str) -> dict[str, Any]:
+    """The optional ``state_names``, ``input_names`` and ``slow_names`` of a model file, checked against the plant."""
+    if "slow_names" in data and "T" not in data:
+        raise ModelFileError(
+            f"{source}: slow_names needs T: with n_slow the slow state y = T x is a basis sptoolbox chooses, so it "
+            "has no names of yours (remove slow_names, or give T)"
+        )
+    sizes = {"state_names": (system.n_states, "state"), "input_names": (system.n_inputs, "input"),
+             "slow_names": (system.n_slow, "slow state (row of T)")}
+    return {key: check_names(data[key], key, *sizes[key], source) for key in sizes if key in data}
 
 
 def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyPerturbedSystem) -> Design:
@@ -240,6 +255,9 @@ def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:
     out: dict[str, Any] = {"kind": "singularly_perturbed", "name": plant.name}
     if plant.description:
         out["description"] = plant.description
+    for key in ("state_names", "input_names"):
+        if getattr(plant, key) is not None:
+            out[key] = list(getattr(plant, key))
     out["eps"] = s.eps
     for key in ("A11", "A12", "A21", "A22", "B1", "B2"):
         out[key] = getattr(s, key).tolist()

@@ -89,6 +89,7 @@ class ReferenceSummary:
                                                      else p.design.x0).tolist(),
             "cost_initial_state": "x0" if p.design.x0 is not None else "expected over x0 ~ N(0, I)",
             "J_convention": p.cost_convention,
+            "names": p.names,
             "design_defaults": list(p.design.defaults),
             "As": s.slow().A.tolist(),
             "Bs": s.slow().B.tolist(),

@@ -100,3 +100,29 @@ def test_reference_lti_costs_and_labels_in_x(capsys):
     assert code == 0, err
     assert "expected over x0 ~ N(0, I) in the model file's coordinates x (no x0 in the design table)" in out
     assert "on the model file's x (u = -K x)" in out
+
+
+def test_reference_names_from_the_model_file(capsys):
+    from pathlib import Path
+
+    kundur = Path(__file__).resolve().parents[2] / "examples" / "plants" / "kundur_two_area.json"
+    code, out, err = run(capsys, "reference", str(kundur), "--json")
+    assert code == 0, err
+    names = json.loads(out)["names"]
+    assert names["states"] == [f"delta_G{i}" for i in range(1, 5)] + [f"omega_G{i}" for i in range(1, 5)]
+    assert names["inputs"] == [f"Pm_G{i}" for i in range(1, 5)]
+    assert names["slow"] == ["delta_COI_area1", "delta_COI_area2", "omega_COI_area1", "omega_COI_area2"]
+    code, out, err = run(capsys, "reference", str(kundur))
+    lines = out.splitlines()
+    full = next(i for i, line in enumerate(lines) if "K full LQR" in line)
+    assert lines[full].split()[3:] == names["states"]  # the columns of the full gain: the states of x
+    assert [lines[full + k].split()[0] for k in range(1, 5)] == names["inputs"]  # its rows: the inputs
+    slow = next(i for i, line in enumerate(lines) if "Kbar (slow LQR)" in line)
+    assert lines[slow].split()[3:] == names["slow"]
+
+
+def test_reference_without_names_keeps_one_line_gains(capsys):
+    code, out, _ = run(capsys, "reference", "chow-kokotovic", "--json")
+    assert json.loads(out)["names"] == {"states": ["x1", "x2", "x3", "x4"], "inputs": ["u1"], "slow": ["y1", "y2"]}
+    code, out, _ = run(capsys, "reference", "chow-kokotovic")
+    assert "  Kbar (slow LQR)          [[3.1623, 1.9962]]" in out

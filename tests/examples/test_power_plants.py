@@ -31,6 +31,9 @@ def test_plant_regenerates_and_loads(script, model, n_machines, tmp_path):
     for key in ("A", "B", "T"):
         np.testing.assert_allclose(new[key], committed[key], rtol=1e-9, atol=1e-12)
     assert new["design"] == committed["design"]
+    for key in ("state_names", "input_names", "slow_names"):  # in the model file itself, no sidecar
+        assert new[key] == committed[key]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [model]
 
     A, B, T = (np.array(committed[k]) for k in ("A", "B", "T"))
     n = 2 * n_machines
@@ -45,4 +48,9 @@ def test_plant_regenerates_and_loads(script, model, n_machines, tmp_path):
 
     plant = load_model(PLANTS / model)
     assert plant.system.n_slow == n_machines
+    names = plant.names
+    assert all(n.startswith("delta_") for n in names["states"][:n_machines])
+    assert all(n.startswith("omega_") for n in names["states"][n_machines:])
+    assert all(n.startswith("Pm_") for n in names["inputs"]) and len(names["inputs"]) == n_machines
+    assert all("COI" in n for n in names["slow"]) and len(names["slow"]) == n_machines
     assert 0.3 < plant.decomposition.eps_estimate < 0.7           # a weak time-scale separation

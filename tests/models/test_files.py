@@ -85,3 +85,51 @@ def test_lti_kind_with_T(tmp_path):
 def test_model_to_dict_is_json_ready():
     d = model_to_dict(load_model("chow-kokotovic"))
     assert parse_model(json.loads(json.dumps(d))).system.eps == 0.01
+
+
+LTI_T = {"kind": "lti", "A": [[-1.0, 0.0], [0.0, -100.0]], "B": [[1.0], [1.0]], "T": [[1.0, 0.0]]}
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml"])
+def test_names_are_read_and_stored(tmp_path, suffix):
+    data = {**LTI_T, "state_names": ["theta", "current"], "input_names": ["voltage"], "slow_names": ["angle"]}
+    plant = load_model(write(tmp_path, data, suffix))
+    assert plant.state_names == ("theta", "current") and plant.input_names == ("voltage",)
+    assert plant.names == {"states": ["theta", "current"], "inputs": ["voltage"], "slow": ["angle"]}
+    assert plant.with_eps(0.1).names == plant.names
+
+
+def test_default_names_and_sp_slow_names(tmp_path):
+    assert load_model(write(tmp_path, LTI_T)).names == {"states": ["x1", "x2"], "inputs": ["u1"], "slow": ["y1"]}
+    assert not load_model("chow-kokotovic").has_names
+    sp = {**CK, "state_names": ["y_a", "y_b", "z_a", "z_b"], "input_names": ["u"]}
+    plant = parse_model(sp, source="ck.json")
+    assert plant.names["slow"] == ["y_a", "y_b"]  # the first r states of an SP plant are its slow states
+    again = parse_model(json.loads(json.dumps(model_to_dict(plant))))
+    assert again.state_names == plant.state_names and again.input_names == ("u",)
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ({"state_names": "theta"}, "plant.json: state_names must be a list of 2 strings, one per state; found str"),
+        ({"state_names": ["theta"]}, "plant.json: state_names has 1 name(s); expected 2, one per state"),
+        ({"input_names": ["a", "b"]}, "plant.json: input_names has 2 name(s); expected 1, one per input"),
+        ({"state_names": ["theta", 3]}, "plant.json: state_names[1] must be a non-empty string; found int"),
+        ({"slow_names": [""]}, "plant.json: slow_names[0] must be a non-empty string; found ''"),
+        ({"slow_names": ["a", "b"]}, "plant.json: slow_names has 2 name(s); expected 1, one per slow state"),
+    ],
+)
+def test_bad_names_one_line(tmp_path, extra, needle):
+    with pytest.raises(ModelFileError) as info:
+        load_model(write(tmp_path, {**LTI_T, **extra}))
+    message = str(info.value)
+    assert message.startswith(str(tmp_path)) and needle in message and "\n" not in message
+
+
+def test_slow_names_need_T_and_an_lti_file(tmp_path):
+    data = {k: v for k, v in LTI_T.items() if k != "T"} | {"n_slow": 1, "slow_names": ["angle"]}
+    with pytest.raises(ModelFileError, match="slow_names needs T"):
+        load_model(write(tmp_path, data))
+    with pytest.raises(ModelFileError, match=r"unknown key\(s\) \['slow_names'\]"):
+        parse_model({**CK, "slow_names": ["a", "b"]}, source="ck.json")
