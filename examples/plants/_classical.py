@@ -17,7 +17,7 @@ The steps a script takes:
 4. ``linearize``: the synchronizing-power matrix K = dPe/ddelta and the state-space pair (A, B);
 5. ``write_model``: the sptoolbox ``kind = "lti"`` model file (JSON).
 
-The ``kind = "lti"`` file format accepts kind, name, description, A, B, C, T (or n_slow), G, eps, the
+The ``kind = "lti"`` file format accepts kind, name, description, A, B, C, T (or n_slow), G, eps, min_gap, the
 names ``state_names``, ``input_names`` and ``slow_names`` (one per row of T), and a [design] table (Q, R, x0, K0,
 Q_full, R_full, K0_full); anything else is refused. The names label the tables of ``sptoolbox reference``. M and D
 are not stored: B = [0; M^-1] and the omega block of A is -M^-1 D give them back.

@@ -3,7 +3,8 @@
 Schema (docs/models.md#model-files)::
 
     kind = "singularly_perturbed"      # eps, A11, A12, A21, A22, B1, B2, optional C
-    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps, slow_names with T)
+    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps, min_gap, slow_names
+                                       # with T)
     name = "..."                       # optional
     description = "..."                # optional
     state_names = [...]                # optional, one string per state; input_names: one per input
@@ -40,7 +41,7 @@ _COMMON = {"kind", "name", "description", "design", "C"}
 _NAMES = {"state_names", "input_names"}
 _OPTIONAL = {
     "singularly_perturbed": set(_NAMES),
-    "lti": {"n_slow", "T", "G", "eps", "slow_names"} | _NAMES,
+    "lti": {"n_slow", "T", "G", "eps", "min_gap", "slow_names"} | _NAMES,
 }
 
 # Paper Section 7.1 (plant of Chow & Kokotovic 1976); Section 7.3 adds C.
@@ -75,7 +76,9 @@ def _wrap(exc: SptoolboxError, where: str) -> ModelFileError:
     return ModelFileError(f"{where}: {exc}")
 
 
-def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None) -> Plant | NetworkPlant:
+def parse_model(
+    data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None, min_gap: float | None = None
+) -> Plant | NetworkPlant:
     """Build a :class:`Plant` from the dictionary form of a model file.
 
     Parameters
@@ -86,6 +89,10 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         Used in error messages.
     eps : float, optional
         Replace the file's eps (explicit SP plants) or the eps used for scaling (LTI plants).
+    min_gap : float, optional
+        ``kind = "lti"`` only: replace the file's ``min_gap``, the smallest eigenvalue gap
+        ``|lambda_(r+1)| / |lambda_r|`` :func:`~sptoolbox.models.decompose` accepts (its default when neither
+        gives one). Refused for the other kinds, which have no split to check.
 
     Returns
     -------
@@ -103,6 +110,11 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
     if kind is None:
         raise ModelFileError(
             f"{source}: missing key 'kind'; expected one of 'singularly_perturbed', 'lti', 'clustered_network'"
+        )
+    if min_gap is not None and kind != "lti":
+        raise ModelFileError(
+            f"{source}: min_gap applies to kind 'lti' files (the eigenvalue gap of the slow/fast split of A); "
+            f"this file is kind {kind!r}"
         )
     if kind == "clustered_network":
         return parse_network(data, source=source, eps=eps)
@@ -131,6 +143,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
             if n_slow is not None and (isinstance(n_slow, bool) or not isinstance(n_slow, int)):
                 raise ModelError(f"n_slow must be an integer; found {n_slow!r}")
             scale_eps = eps if eps is not None else data.get("eps")
+            gap = _min_gap(min_gap if min_gap is not None else data.get("min_gap"))
             decomposition = decompose(
                 as_matrix(data["A"], "A"),
                 as_matrix(data["B"], "B"),
@@ -139,6 +152,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
                 G=data.get("G"),
                 C=data.get("C"),
                 eps=scale_eps,
+                **gap,
             )
             system = decomposition.system
             design = _design_in_sp_coordinates(design_raw, decomposition, system)
@@ -171,6 +185,17 @@ def _names(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str)
     return {key: check_names(data[key], key, *sizes[key], source) for key in sizes if key in data}
 
 
+def _min_gap(value: Any) -> dict[str, float]:
+    """``{"min_gap": value}`` for :func:`decompose` (checked: a finite number > 0), or ``{}`` for its default."""
+    if value is None:
+        return {}
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ModelError(f"min_gap must be a number > 0; found {value!r} of type {type(value).__name__}")
+    if not math.isfinite(float(value)) or value <= 0:
+        raise ModelError(f"min_gap must be a finite number > 0; found {value!r}")
+    return {"min_gap": float(value)}
+
+
 def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyPerturbedSystem) -> Design:
     """Design values of an LTI file are given for the original state x; map them to [y; z]."""
     values = dict(raw)
@@ -190,7 +215,9 @@ def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyP
     return Design.build(system.n_slow, n, system.n_inputs, **values)
 
 
-def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> Plant | NetworkPlant:
+def load_model(
+    source: str | os.PathLike[str], *, eps: float | None = None, min_gap: float | None = None
+) -> Plant | NetworkPlant:
     """Load a plant from a built-in name or a ``.toml`` / ``.json`` model file.
 
     Parameters
@@ -199,6 +226,10 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
         A catalogue name (``chow-kokotovic``, ``chow-kokotovic-output``) or a file path.
     eps : float, optional
         Override the file's eps.
+    min_gap : float, optional
+        Override the ``min_gap`` of a ``kind = "lti"`` file (a number > 0): the smallest eigenvalue gap
+        ``|lambda_(r+1)| / |lambda_r|`` at which :func:`~sptoolbox.models.decompose` accepts the split. Without
+        either, ``decompose``'s default. Refused for the other kinds.
 
     Returns
     -------
@@ -212,7 +243,7 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
     """
     key = str(source)
     if key in CATALOGUE:
-        return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps)
+        return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps, min_gap=min_gap)
     path = Path(key)
     if not path.exists():
         raise ModelFileError(
@@ -242,7 +273,7 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
             raise ModelFileError(
                 f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
             ) from None
-    return parse_model(data, source=key, eps=eps)
+    return parse_model(data, source=key, eps=eps, min_gap=min_gap)
 
 
 def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:

@@ -133,3 +133,51 @@ def test_slow_names_need_T_and_an_lti_file(tmp_path):
         load_model(write(tmp_path, data))
     with pytest.raises(ModelFileError, match=r"unknown key\(s\) \['slow_names'\]"):
         parse_model({**CK, "slow_names": ["a", "b"]}, source="ck.json")
+
+
+GAP_3 = {"kind": "lti", "A": [[-1.0, 0.0], [0.0, -3.0]], "B": [[1.0], [1.0]], "n_slow": 1}  # |l2| / |l1| = 3
+
+
+def test_min_gap_from_the_file_and_load_model(tmp_path):
+    assert load_model(write(tmp_path, GAP_3)).decomposition.gap == pytest.approx(3.0)  # decompose's default, 2
+    strict = write(tmp_path, {**GAP_3, "min_gap": 5})
+    with pytest.raises(ModelFileError, match=r"plant\.json: no eigenvalue gap at n_slow = 1.*need >= 5"):
+        load_model(strict)
+    assert load_model(strict, min_gap=2.5).system.n_slow == 1  # the argument overrides the file
+    with pytest.raises(ModelFileError, match="need >= 4"):
+        load_model(write(tmp_path, GAP_3, ".toml"), min_gap=4)
+
+
+def test_min_gap_is_passed_to_decompose_with_T(monkeypatch):
+    import sptoolbox.models._files as files
+
+    seen = []
+    real = files.decompose
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("min_gap"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(files, "decompose", spy)
+    parse_model({**LTI_T, "min_gap": 7.5})
+    parse_model({**LTI_T, "min_gap": 7.5}, min_gap=1.5)
+    parse_model(LTI_T)
+    assert seen == [7.5, 1.5, None]  # None: not passed, decompose keeps its own default
+
+
+@pytest.mark.parametrize("value, needle", [(0, "min_gap must be a finite number > 0; found 0"),
+                                           (-1.0, "found -1.0"), ("2", "min_gap must be a number > 0; found '2'"),
+                                           (True, "found True of type bool"), (float("nan"), "found nan")])
+def test_bad_min_gap_one_line(value, needle):
+    with pytest.raises(ModelFileError) as info:
+        parse_model({**GAP_3, "min_gap": value}, source="gap.json")
+    assert str(info.value).startswith("gap.json: ") and needle in str(info.value) and "\n" not in str(info.value)
+
+
+def test_min_gap_refused_without_a_split():
+    with pytest.raises(ModelFileError, match="builtin:chow-kokotovic: min_gap applies to kind 'lti' files"):
+        load_model("chow-kokotovic", min_gap=3)
+    with pytest.raises(ModelFileError, match=r"unknown key\(s\) \['min_gap'\]"):
+        parse_model({**CK, "min_gap": 3}, source="ck.json")
+    with pytest.raises(ModelFileError, match="min_gap applies to kind 'lti'"):
+        load_model("network25", min_gap=3)
