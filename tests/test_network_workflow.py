@@ -105,6 +105,7 @@ def test_cli_reference_and_learn_on_network(capsys):
     lam = sorted(re for re, _ in ref["slow_eigenvalues"])
     np.testing.assert_allclose(lam, [-0.2638, -0.196, -0.195, -0.128, 0.0], atol=2e-4)
     assert {"eps", "K_central", "K_decentral"} <= set(ref)
+    assert ref["J_convention"] == "expected over x0 ~ N(0, I) in the model file's coordinates x"
     np.testing.assert_allclose(np.ravel(ref["K_decentral"]), np.sqrt(10), rtol=1e-12)  # paper Section 7.2
     assert main(["learn", "network25", "--learner", "central", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)

@@ -193,5 +193,7 @@ def network_reference_summary(plant: Any) -> dict[str, Any]:
         "J_decentral": _num(decentral_gain_cost(net, list(dec.K), list(d.Q_cluster), list(d.R_cluster),
                                                 x0=d.x0).J),
         "cost_initial_state": "x0" if d.x0 is not None else "expected over x0 ~ N(0, I)",
+        "J_convention": "from the model file's x0 (in its coordinates x)" if d.x0 is not None
+        else "expected over x0 ~ N(0, I) in the model file's coordinates x",
         "design_defaults": list(d.defaults),
     }
