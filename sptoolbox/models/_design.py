@@ -28,7 +28,8 @@ class Design:
     R : ndarray of shape (m, m)
         Input weight (PD).
     x0 : ndarray of shape (n,) or None
-        Initial state; ``None`` means costs are expected values over ``x0 ~ N(0, I)``.
+        Initial state; ``None`` means costs are expected values over ``x0 ~ N(0, I)`` in the model file's
+        coordinates (see :attr:`Plant.initial_covariance`).
     K0 : ndarray of shape (m, r) or None
         Initial stabilizing slow-state gain (for learning).
     Q_full : ndarray of shape (n, n)
@@ -126,6 +127,14 @@ class Plant:
     source : str
         Where the plant came from (path or ``builtin:<name>``).
     description : str
+    raw : dict
+        The file's content as read.
+    state_names : tuple of str or None
+        One name per state of the model file (``x`` for ``kind = "lti"``, ``[y; z]`` otherwise), if it gave them.
+    input_names : tuple of str or None
+        One name per input, if the file gave them.
+    slow_names : tuple of str or None
+        One name per slow state ``y = T x`` (``kind = "lti"`` with ``T`` only), if the file gave them.
     """
 
     system: SingularlyPerturbedSystem
@@ -136,6 +145,37 @@ class Plant:
     source: str = ""
     description: str = ""
     raw: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+    state_names: tuple[str, ...] | None = None
+    input_names: tuple[str, ...] | None = None
+    slow_names: tuple[str, ...] | None = None
+
+    @property
+    def names(self) -> dict[str, list[str]]:
+        """Names of the states, inputs and slow states, the file's or the defaults.
+
+        The defaults are those of the data files: ``x1..xn``, ``u1..um``, ``y1..yr``. The slow states of an
+        explicit SP plant are its first ``r`` states, so they take the first ``r`` state names.
+
+        Returns
+        -------
+        dict
+            ``states`` (n names), ``inputs`` (m), ``slow`` (r).
+        """
+        s = self.system
+        states = list(self.state_names or (f"x{i + 1}" for i in range(s.n_states)))
+        if self.slow_names is not None:
+            slow = list(self.slow_names)
+        elif self.decomposition is None and self.state_names is not None:
+            slow = states[: s.n_slow]
+        else:
+            slow = [f"y{i + 1}" for i in range(s.n_slow)]
+        inputs = list(self.input_names or (f"u{i + 1}" for i in range(s.n_inputs)))
+        return {"states": states, "inputs": inputs, "slow": slow}
+
+    @property
+    def has_names(self) -> bool:
+        """Whether the model file named any of its states, inputs or slow states."""
+        return any(v is not None for v in (self.state_names, self.input_names, self.slow_names))
 
     @property
     def transform(self) -> np.ndarray:
@@ -144,9 +184,43 @@ class Plant:
             return np.eye(self.system.n_states)
         return self.decomposition.transform
 
+    @property
+    def state_coordinates(self) -> str:
+        """The coordinates of the model file's state: ``"x"`` for ``kind = "lti"``, ``"[y; z]"`` otherwise."""
+        return "[y; z]" if self.decomposition is None else "x"
+
+    @property
+    def initial_covariance(self) -> np.ndarray | None:
+        """Covariance on ``[y; z]`` of the random initial state of every cost; ``None`` when the design has ``x0``.
+
+        Costs without ``x0`` are expected values over ``x0 ~ N(0, I)`` in the model file's coordinates: for
+        ``kind = "lti"`` that is the original state ``x``, so ``[y; z] = Tcal x`` has covariance ``Tcal Tcal'``
+        (``Tcal = [T; G]``); for an explicit SP plant it is the identity. Pass it as ``S0`` to the cost
+        functions of :mod:`sptoolbox.reference` beside ``x0=plant.design.x0``.
+
+        Returns
+        -------
+        ndarray of shape (n, n) or None
+        """
+        if self.design.x0 is not None:
+            return None
+        Tcal = self.transform
+        return Tcal @ Tcal.T
+
+    @property
+    def cost_convention(self) -> str:
+        """How the costs of this plant treat the initial state, in words (the ``J_convention`` of the outputs)."""
+        if self.design.x0 is not None:
+            return f"from the model file's x0 (in its coordinates {self.state_coordinates})"
+        return f"expected over x0 ~ N(0, I) in the model file's coordinates {self.state_coordinates}"
+
     def gain_to_original(self, K_full: np.ndarray) -> np.ndarray:
-        """Express a full-state gain on ``[y; z]`` as a gain on the original state ``x``."""
+        """Express a full-state gain on ``[y; z]`` as a gain on the original state ``x`` (``K_x = K Tcal``)."""
         return np.asarray(K_full) @ self.transform
+
+    def gain_from_original(self, K_x: np.ndarray) -> np.ndarray:
+        """Express a full-state gain on the original state ``x`` as a gain on ``[y; z]`` (``K = K_x Tcal^-1``)."""
+        return np.linalg.solve(self.transform.T, np.asarray(K_x, dtype=float).T).T
 
     def with_eps(self, eps: float) -> Plant:
         """The same plant and design with the system's eps replaced."""

@@ -3,9 +3,11 @@
 Schema (docs/models.md#model-files)::
 
     kind = "singularly_perturbed"      # eps, A11, A12, A21, A22, B1, B2, optional C
-    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps)
+    kind = "lti"                       # A, B, optional C, and n_slow or T (optional G, eps, min_gap, slow_names
+                                       # with T)
     name = "..."                       # optional
     description = "..."                # optional
+    state_names = [...]                # optional, one string per state; input_names: one per input
     [design]                           # optional: Q, R, x0, K0, Q_full, R_full, K0_full
 
 Matrices are nested lists (rows); a scalar is accepted for a 1 x 1 matrix and, for
@@ -25,7 +27,7 @@ import numpy as np
 
 from .._core._io import write_atomic
 from ..errors import ModelError, ModelFileError, SptoolboxError
-from ._checks import as_matrix, check_model_table
+from ._checks import as_matrix, check_model_table, check_names
 from ._decompose import decompose
 from ._design import Design, Plant
 from ._network import NetworkPlant, network25_model, network_to_dict, parse_network
@@ -36,9 +38,10 @@ __all__ = ["load_model", "parse_model", "save_model", "model_to_dict", "dumps_to
 _SP_KEYS = {"A11", "A12", "A21", "A22", "B1", "B2", "eps"}
 _LTI_KEYS = {"A", "B"}
 _COMMON = {"kind", "name", "description", "design", "C"}
+_NAMES = {"state_names", "input_names"}
 _OPTIONAL = {
-    "singularly_perturbed": set(),
-    "lti": {"n_slow", "T", "G", "eps"},
+    "singularly_perturbed": set(_NAMES),
+    "lti": {"n_slow", "T", "G", "eps", "min_gap", "slow_names"} | _NAMES,
 }
 
 # Paper Section 7.1 (plant of Chow & Kokotovic 1976); Section 7.3 adds C.
@@ -73,7 +76,9 @@ def _wrap(exc: SptoolboxError, where: str) -> ModelFileError:
     return ModelFileError(f"{where}: {exc}")
 
 
-def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None) -> Plant | NetworkPlant:
+def parse_model(
+    data: dict[str, Any], *, source: str = "<dict>", eps: float | None = None, min_gap: float | None = None
+) -> Plant | NetworkPlant:
     """Build a :class:`Plant` from the dictionary form of a model file.
 
     Parameters
@@ -84,6 +89,10 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         Used in error messages.
     eps : float, optional
         Replace the file's eps (explicit SP plants) or the eps used for scaling (LTI plants).
+    min_gap : float, optional
+        ``kind = "lti"`` only: replace the file's ``min_gap``, the smallest eigenvalue gap
+        ``|lambda_(r+1)| / |lambda_r|`` :func:`~sptoolbox.models.decompose` accepts (its default when neither
+        gives one). Refused for the other kinds, which have no split to check.
 
     Returns
     -------
@@ -101,6 +110,11 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
     if kind is None:
         raise ModelFileError(
             f"{source}: missing key 'kind'; expected one of 'singularly_perturbed', 'lti', 'clustered_network'"
+        )
+    if min_gap is not None and kind != "lti":
+        raise ModelFileError(
+            f"{source}: min_gap applies to kind 'lti' files (the eigenvalue gap of the slow/fast split of A); "
+            f"this file is kind {kind!r}"
         )
     if kind == "clustered_network":
         return parse_network(data, source=source, eps=eps)
@@ -129,6 +143,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
             if n_slow is not None and (isinstance(n_slow, bool) or not isinstance(n_slow, int)):
                 raise ModelError(f"n_slow must be an integer; found {n_slow!r}")
             scale_eps = eps if eps is not None else data.get("eps")
+            gap = _min_gap(min_gap if min_gap is not None else data.get("min_gap"))
             decomposition = decompose(
                 as_matrix(data["A"], "A"),
                 as_matrix(data["B"], "B"),
@@ -137,6 +152,7 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
                 G=data.get("G"),
                 C=data.get("C"),
                 eps=scale_eps,
+                **gap,
             )
             system = decomposition.system
             design = _design_in_sp_coordinates(design_raw, decomposition, system)
@@ -153,7 +169,31 @@ def parse_model(data: dict[str, Any], *, source: str = "<dict>", eps: float | No
         source=source,
         description=data.get("description", ""),
         raw=dict(data),
+        **_names(data, system, source),
     )
+
+
+def _names(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str) -> dict[str, Any]:
+    """The optional ``state_names``, ``input_names`` and ``slow_names`` of a model file, checked against the plant."""
+    if "slow_names" in data and "T" not in data:
+        raise ModelFileError(
+            f"{source}: slow_names needs T: with n_slow the slow state y = T x is a basis sptoolbox chooses, so it "
+            "has no names of yours (remove slow_names, or give T)"
+        )
+    sizes = {"state_names": (system.n_states, "state"), "input_names": (system.n_inputs, "input"),
+             "slow_names": (system.n_slow, "slow state (row of T)")}
+    return {key: check_names(data[key], key, *sizes[key], source) for key in sizes if key in data}
+
+
+def _min_gap(value: Any) -> dict[str, float]:
+    """``{"min_gap": value}`` for :func:`decompose` (checked: a finite number > 0), or ``{}`` for its default."""
+    if value is None:
+        return {}
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ModelError(f"min_gap must be a number > 0; found {value!r} of type {type(value).__name__}")
+    if not math.isfinite(float(value)) or value <= 0:
+        raise ModelError(f"min_gap must be a finite number > 0; found {value!r}")
+    return {"min_gap": float(value)}
 
 
 def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyPerturbedSystem) -> Design:
@@ -175,7 +215,9 @@ def _design_in_sp_coordinates(raw: dict[str, Any], dec: Any, system: SingularlyP
     return Design.build(system.n_slow, n, system.n_inputs, **values)
 
 
-def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> Plant | NetworkPlant:
+def load_model(
+    source: str | os.PathLike[str], *, eps: float | None = None, min_gap: float | None = None
+) -> Plant | NetworkPlant:
     """Load a plant from a built-in name or a ``.toml`` / ``.json`` model file.
 
     Parameters
@@ -184,6 +226,10 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
         A catalogue name (``chow-kokotovic``, ``chow-kokotovic-output``) or a file path.
     eps : float, optional
         Override the file's eps.
+    min_gap : float, optional
+        Override the ``min_gap`` of a ``kind = "lti"`` file (a number > 0): the smallest eigenvalue gap
+        ``|lambda_(r+1)| / |lambda_r|`` at which :func:`~sptoolbox.models.decompose` accepts the split. Without
+        either, ``decompose``'s default. Refused for the other kinds.
 
     Returns
     -------
@@ -197,7 +243,7 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
     """
     key = str(source)
     if key in CATALOGUE:
-        return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps)
+        return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps, min_gap=min_gap)
     path = Path(key)
     if not path.exists():
         raise ModelFileError(
@@ -227,7 +273,7 @@ def load_model(source: str | os.PathLike[str], *, eps: float | None = None) -> P
             raise ModelFileError(
                 f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
             ) from None
-    return parse_model(data, source=key, eps=eps)
+    return parse_model(data, source=key, eps=eps, min_gap=min_gap)
 
 
 def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:
@@ -240,6 +286,9 @@ def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:
     out: dict[str, Any] = {"kind": "singularly_perturbed", "name": plant.name}
     if plant.description:
         out["description"] = plant.description
+    for key in ("state_names", "input_names"):
+        if getattr(plant, key) is not None:
+            out[key] = list(getattr(plant, key))
     out["eps"] = s.eps
     for key in ("A11", "A12", "A21", "A22", "B1", "B2"):
         out[key] = getattr(s, key).tolist()
