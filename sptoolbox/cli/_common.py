@@ -17,6 +17,8 @@ from .._core._json import json_ready
 
 __all__ = [
     "EPS_HELP",
+    "MIN_GAP_HELP",
+    "add_min_gap",
     "EXIT_BAD_INPUT",
     "EXIT_FAILED",
     "EXIT_OK",
@@ -33,6 +35,13 @@ SYSTEM_HELP = "built-in example name (chow-kokotovic, chow-kokotovic-output, net
 # On an SP plant --eps changes the physics (A21, A22, B2 are divided by it); on a network it only rescales the split
 # Lap = L^I + eps L^E (the Laplacian, and so every result, stays the same).
 EPS_HELP = "override the plant's eps (SP plants: the plant changes; networks: only the L^I + eps L^E scaling)"
+MIN_GAP_HELP = ("kind = \"lti\" files: the smallest accepted ratio of the fast block's slowest mode to the slow "
+                "model's fastest (overrides the file's min_gap; default 1.5 with T, 2 with n_slow)")
+
+
+def add_min_gap(p: argparse.ArgumentParser) -> None:
+    """``--min-gap G``: read by :func:`sptoolbox.models.load_model` (``min_gap``) for ``kind = "lti"`` files."""
+    p.add_argument("--min-gap", type=_positive_float, default=None, metavar="G", help=MIN_GAP_HELP)
 
 
 # --------------------------------------------------------------------------- argument types

@@ -10,7 +10,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import EPS_HELP, EXIT_FAILED, EXIT_OK, SYSTEM_HELP, _positive_float, _positive_int, print_json
+from ._common import (
+    EPS_HELP,
+    EXIT_FAILED,
+    EXIT_OK,
+    SYSTEM_HELP,
+    _positive_float,
+    _positive_int,
+    add_min_gap,
+    print_json,
+)
 
 __all__ = ["register", "certificate_dict"]
 
@@ -32,6 +41,7 @@ def register(sub: Any) -> None:
         "--gain", required=True, metavar="FILE", help='the gain: JSON {"K": [[...]]} or .npz holding an array K'
     )
     p.add_argument("--eps", type=_positive_float, help="certify at this eps instead of the plant's")
+    add_min_gap(p)
     p.add_argument(
         "--gain-kind",
         choices=("auto", "slow", "full"),
@@ -52,6 +62,7 @@ def register(sub: Any) -> None:
     )
     q.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
     q.add_argument("--eps", type=_positive_float, help=EPS_HELP)
+    add_min_gap(q)
     q.add_argument("--q-min", type=_positive_float, default=1e-2, help="smallest q tried (default 0.01)")
     q.add_argument("--q-max", type=_positive_float, default=1e4, help="largest q tried (default 1e4)")
     q.add_argument("--points", type=_positive_int, default=25, help="grid points, geometric (default 25)")
@@ -81,7 +92,7 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     from ..certify import certify, load_gain
     from ..models import load_model
 
-    plant = load_model(args.system, eps=args.eps)
+    plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     K = load_gain(args.gain)
     if not hasattr(plant, "system"):  # a clustered network: resolve_system says what to do instead
         from ..certify._closed_loop import resolve_system
@@ -111,7 +122,7 @@ def _cmd_qsize(args: argparse.Namespace) -> int:
             le = float(le)
         except ValueError:
             raise ModelError(f"--learning-error must be 'exact-slow' or a number >= 0; got {le!r}") from None
-    plant = load_model(args.system, eps=args.eps)
+    plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     res = q_sizing(plant, q_grid=np.geomspace(args.q_min, args.q_max, args.points), learning_error=le)
     if args.json:
         print_json(res.to_dict())

@@ -19,6 +19,7 @@ from ._common import (
     _nonneg_int,
     _positive_float,
     _positive_int,
+    add_min_gap,
     fmt_matrix,
     print_json,
     print_table,
@@ -40,6 +41,7 @@ def _add_experiment_args(p: argparse.ArgumentParser) -> None:
                    help="samples per interval (default 10; even counts use Simpson's rule)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design (default 0)")
     p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
+    add_min_gap(p)
     p.add_argument("--band", type=_band, metavar="LO,HI",
                    help="exploration band in rad/s (default from the plant's modes: up to the slow modes and "
                    "well below the fast ones for the slow learner, up to twice the fastest mode for the full "
@@ -134,7 +136,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
     if args.system is None and not (args.data and args.design):
         raise ModelError("learn needs SYSTEM, or --data FILE together with --design FILE")
-    plant = None if args.system is None else load_model(args.system, eps=args.eps)
+    plant = None if args.system is None else load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     is_network = isinstance(plant, NetworkPlant)
     if args.learner is None:
         args.learner = "central" if is_network else "slow"
@@ -216,7 +218,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         rows += [
             (f"reference K ({data['reference']['what']})", fmt_matrix(data["reference"]["K"])),
             ("||K - K_ref|| / ||K_ref||", f"{data['gap']['K_rel']:.3g}"),
-            ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"),
+            ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"
+             + (f" ({data['J_convention']})" if data.get("J_convention") else "")),
             ("stabilizes the full plant", f"{data['certificate']['stable']} ({data['certificate']['method']})"),
         ]
         if "structured" in data["reference"] and data["reference"]["structured"]["K_rel"] is not None:
@@ -274,7 +277,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     Trajectory.format_of(args.out)
     check_output(args.out, args.force, "data file")
-    plant = load_model(args.system, eps=args.eps)
+    plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     if isinstance(plant, NetworkPlant):
         raise ModelError("simulate writes the experiment of the slow/full learners of SP plants; for a network use "
                          "`sptoolbox learn SYSTEM --learner central|decentral|full`")

@@ -14,6 +14,7 @@ from ._common import (
     SYSTEM_HELP,
     _fmt,
     _positive_float,
+    add_min_gap,
     fmt_eigs,
     fmt_matrix,
     print_json,
@@ -33,6 +34,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
     p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
+    add_min_gap(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_reference)
 
@@ -41,7 +43,7 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     from ..models import NetworkPlant, load_model
     from ..reference import reference_summary
 
-    plant = load_model(args.system, eps=args.eps)
+    plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     if isinstance(plant, NetworkPlant):
         return _network_reference(plant, args)
     summary = reference_summary(plant)

@@ -158,6 +158,8 @@ class LearningRun:
             out["gains"] = [g.tolist() for g in L.gains_]
         if "structured" in self.extra:
             out["reference"]["structured"] = self.extra["structured"]
+        if "J_convention" in self.extra:  # whose initial state the costs are over (x0 of the file, or N(0, I))
+            out["J_convention"] = self.extra["J_convention"]
         out["uncertainty"] = None if self.uncertainty is None else self.uncertainty.to_dict()
         if self.exploration is not None:
             drawn = [float(b) for b in self.exploration.band]

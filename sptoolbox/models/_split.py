@@ -120,7 +120,8 @@ def split_coordinates(
         if not gap >= min_gap:
             raise ModelError(
                 f"no eigenvalue gap at n_slow = {r}: |lambda_{r}| = {lo:.6g} and |lambda_{r + 1}| = {hi:.6g} "
-                f"(ratio {gap:.3g}, need >= {min_gap:g}); choose another n_slow"
+                f"(ratio {gap:.3g}, need >= min_gap = {min_gap:g}); choose another n_slow, or set min_gap lower (model "
+                "file key, or --min-gap) to accept a weaker split"
             )
         threshold = np.sqrt(lo * hi) if lo > 0 else 0.5 * hi
         _, Z, sdim = sla.schur(A_, output="real", sort=lambda re, im: abs(complex(re, im)) < threshold)

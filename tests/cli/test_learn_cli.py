@@ -169,3 +169,12 @@ def test_certify_keeps_the_plain_verdict_keys(capsys):
     assert code == 0, err
     c = json.loads(out)["certificate"]
     assert {"stable", "max_real_pole", "method"} <= set(c)
+
+
+def test_min_gap_on_the_command_line(capsys):
+    three = KUNDUR.replace("kundur_two_area", "three_area")
+    code, out, err = run(capsys, "reference", three, "--min-gap", "1.9")
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and "does not separate the time scales" in err and "min_gap = 1.9" in err
+    code, out, err = run(capsys, "learn", "chow-kokotovic", "--min-gap", "3")
+    assert code == 2 and "min_gap" in err  # an SP plant has no split to check
