@@ -62,7 +62,7 @@ def _plant(name: str) -> Any:
 
 #: Keys added to the summary since it was recorded (the gain's uncertainty; the band as designed and as drawn and
 #: the rule behind the defaults): additions only, every recorded key keeps its place and value.
-ADDED = {"uncertainty", "band_drawn", "band_designed", "rule"}
+ADDED = {"uncertainty", "band_drawn", "band_designed", "rule", "J_convention"}
 
 
 def _same(before: Any, after: Any, path: str = "") -> None:
@@ -92,7 +92,8 @@ def test_registry_reproduces_the_former_workflows(case):
     if "error" in before:  # the full-dimensional network observer fails on this short record, as it did
         with pytest.raises(Exception) as info:
             run_experiment(_plant(plant_name), learner, LearningSettings(n_intervals=n))
-        assert f"{type(info.value).__name__}: {info.value}" == before["error"]
+        # The message now goes on to say what to change (K0 was checked): the recorded part is unchanged.
+        assert f"{type(info.value).__name__}: {info.value}".startswith(before["error"])
         return
     run = run_experiment(_plant(plant_name), learner, LearningSettings(n_intervals=n))
     after = run.to_dict()

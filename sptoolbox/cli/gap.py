@@ -145,7 +145,8 @@ def _cmd_gap(args: argparse.Namespace) -> int:
     paths = _output_paths(args.out, args.force) if args.out else None
     if args.band is not None and args.band_per_eps:
         raise StudyError("give --band or --band-per-eps, not both")
-    settings = LearningSettings(n_intervals=args.samples, band=args.band)
+    # Every row is judged against the model: no per-run jackknife (see sptoolbox.study._sweep._settings).
+    settings = LearningSettings(n_intervals=args.samples, band=args.band, uncertainty_blocks=None)
     with open_executor(workers=args.workers, scheduler=args.scheduler) as executor:
         result = eps_sweep(plant, args.eps, seeds=args.seeds, settings=settings, z_weight=args.z_weight,
                            band_rule="per-eps" if args.band_per_eps else "fixed", executor=executor,

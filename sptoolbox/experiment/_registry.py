@@ -156,8 +156,8 @@ def run_experiment(
         est, observer = spec.fit(plant, setup, traj, settings, discard)
     except ConvergenceError as exc:
         text = str(exc).splitlines()[0]
-        if "P_0 is indefinite" not in text:
-            raise
+        if "P_0 is indefinite" not in text or spec.kind.startswith("output"):
+            raise  # (the output learners' message already names the observer's estimate as the cause)
         # The experiment checked that the behaviour gain stabilizes the plant, so the data are at fault.
         raise ConvergenceError(
             f"{text}; here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start "
@@ -215,7 +215,12 @@ def gain_uncertainty(est: Any, settings: LearningSettings) -> tuple[GainUncertai
     t0 = time.perf_counter()
     u = est.uncertainty(n_blocks=settings.uncertainty_blocks)
     seconds = time.perf_counter() - t0
-    if u.failed:
+    if u.failed and any("numerical rank" in f for f in u.failed):
+        warn(
+            f"the record is too short to check the learned gain: without one of its {u.n_blocks} blocks the data no "
+            f"longer determine it ({u.failed[0]}); the gain rests on about the least data that could give it: "
+            "lengthen the record (--samples) to have it checked", UncertaintyWarning)
+    elif u.failed:
         warn(
             f"the learned gain is not supported by its own data: refitting without one block of the record failed "
             f"({u.failed[0]}); lengthen the record (--samples), move the band toward the slow modes (--band) or "

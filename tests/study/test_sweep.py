@@ -111,7 +111,8 @@ def test_rows_are_the_workflow_runs_and_the_references(paper_sweep):
     band = tuple(paper_sweep.config["band"])
     row = next(r for r in paper_sweep.rows if r["eps"] == 0.01 and r["seed"] == 2)
     p = plant.with_eps(0.01)
-    run = run_learning(p, "slow", LearningSettings(seed=2, band=band))
+    # The sweep holds the record at 2,000 intervals for every eps (the learner's own rule would vary it).
+    run = run_learning(p, "slow", LearningSettings(seed=2, band=band, n_intervals=2000))
     assert row["K_learned"] == run.learner.K_.tolist()  # the same learning run, bit for bit
     assert row["J_learned_on_full"] == run.J_on_full and row["iterations"] == run.learner.n_iter_
     assert row["K_learned_gap"] == pytest.approx(np.linalg.norm(run.learner.K_ - run.reference_K), rel=1e-12)
@@ -135,7 +136,8 @@ def test_per_eps_band_reproduces_sptoolbox_learn():
     res = eps_sweep("chow-kokotovic", [0.1, 0.01], seeds=[4], band_rule="per-eps")
     assert res.config["band"] == "per-eps"
     for row in res.rows:
-        run = run_learning(load_model("chow-kokotovic").with_eps(row["eps"]), "slow", LearningSettings(seed=4))
+        run = run_learning(load_model("chow-kokotovic").with_eps(row["eps"]), "slow",
+                           LearningSettings(seed=4, n_intervals=2000))
         assert row["K_learned"] == run.learner.K_.tolist()
 
 
