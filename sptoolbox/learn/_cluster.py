@@ -357,7 +357,8 @@ class DecentralizedClusterADP(ClusterADP):
         se = [p.K_rel * (float(np.linalg.norm(K)) or 1.0) for p, K in zip(parts, self.gains_, strict=True)]
         failed = tuple(f"cluster {a} {msg}" for a, p in enumerate(parts) for msg in p.failed)
         B = min(p.n_blocks for p in parts)
-        blocks = tuple(max(p.block_K_rel[b] for p in parts) for b in range(B))
+        n_done = min(len(p.block_K_rel) for p in parts)  # a cluster's jackknife stops at its first failed refit
+        blocks = tuple(max(p.block_K_rel[b] for p in parts) for b in range(n_done))
         return GainUncertainty(K_rel=float(np.sqrt(np.sum(np.square(se)))) / norm_K,
                                K_rel_max=max(p.K_rel_max for p in parts), n_blocks=B, block_K_rel=blocks,
                                failed=failed)

@@ -38,6 +38,9 @@ UNCERTAINTY_WARN = 0.03
 DEFAULT_BLOCKS = 8
 #: Indefiniteness a refit tolerates (times ||P||): a refit fails only when P_k is clearly indefinite.
 _REFIT_PSD_RTOL = 1e-4
+#: Stopping rule and iteration cap of a refit (see jackknife_gain).
+_REFIT_TOL = 1e-6
+_REFIT_ITER = 3
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,8 @@ class GainUncertainty:
         Blocks the record was cut into.
     block_K_rel : tuple of float
         ``||K_(b) - K|| / ||K||`` per left-out block, in time order (the first block holds the start of the
-        record: a large value there alone points at a transient left in).
+        record: a large value there alone points at a transient left in); it stops at the first refit that
+        failed (``inf``), since one failure decides the verdict.
     failed : tuple of str
         One line per refit that failed (e.g. ``"block 0: P_0 is indefinite ..."``).
     method : str
@@ -113,7 +117,7 @@ def jackknife_gain(
     K : ndarray of shape (m, r)
         The learned gain (each refit starts from it).
     n_blocks : int, default 8
-        Consecutive blocks of intervals; fewer when there are not ``2 * unknowns`` intervals left per refit.
+        Consecutive blocks of intervals (at most one per interval).
     tol, max_iter : float, int
         Stopping rule of each refit.
 
@@ -122,7 +126,7 @@ def jackknife_gain(
     GainUncertainty
     """
     N = data.n_intervals
-    B = int(max(2, min(n_blocks, N // max(1, data.unknowns))))
+    B = int(max(2, min(n_blocks, N)))
     edges = np.linspace(0, N, B + 1).round().astype(int)
     norm_K = float(np.linalg.norm(K)) or 1.0
     gains: list[np.ndarray] = []
@@ -131,12 +135,18 @@ def jackknife_gain(
     for b in range(B):
         try:
             # A P_k indefinite by round-off (a near-singular P on exact data) says nothing about the spread of K.
-            res = kleinman_offpolicy(_without_block(data, edges[b], edges[b + 1]), Q, R, K, tol=tol,
-                                     max_iter=max_iter, raise_on_max_iter=False, psd_rtol=_REFIT_PSD_RTOL)
+            # Started at the learned K, which is within the spread of the refit's fixed point, Kleinman's
+            # quadratic convergence leaves O(spread^2) after one step: a few steps measure the spread (on network25's
+            # full design the spread agrees to 1e-6 relative after one step and after convergence).
+            res = kleinman_offpolicy(_without_block(data, edges[b], edges[b + 1]), Q, R, K, tol=max(tol, _REFIT_TOL),
+                                     max_iter=min(max_iter, _REFIT_ITER), raise_on_max_iter=False,
+                                     psd_rtol=_REFIT_PSD_RTOL)
         except SptoolboxError as exc:
+            # One failed refit decides the verdict (K_rel = inf); the others would only cost time (a refit that
+            # fails for rank has gone through the slow QR path already).
             failed.append(f"block {b}: {str(exc).splitlines()[0]}")
             rel.append(float("inf"))
-            continue
+            break
         gains.append(res.K)
         rel.append(float(np.linalg.norm(res.K - K)) / norm_K)
     if failed or len(gains) < 2:

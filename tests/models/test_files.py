@@ -141,10 +141,10 @@ GAP_3 = {"kind": "lti", "A": [[-1.0, 0.0], [0.0, -3.0]], "B": [[1.0], [1.0]], "n
 def test_min_gap_from_the_file_and_load_model(tmp_path):
     assert load_model(write(tmp_path, GAP_3)).decomposition.gap == pytest.approx(3.0)  # decompose's default, 2
     strict = write(tmp_path, {**GAP_3, "min_gap": 5})
-    with pytest.raises(ModelFileError, match=r"plant\.json: no eigenvalue gap at n_slow = 1.*need >= 5"):
+    with pytest.raises(ModelFileError, match=r"plant\.json: no eigenvalue gap at n_slow = 1.*need >= min_gap = 5"):
         load_model(strict)
     assert load_model(strict, min_gap=2.5).system.n_slow == 1  # the argument overrides the file
-    with pytest.raises(ModelFileError, match="need >= 4"):
+    with pytest.raises(ModelFileError, match="need >= min_gap = 4"):
         load_model(write(tmp_path, GAP_3, ".toml"), min_gap=4)
 
 
