@@ -87,6 +87,7 @@ nav:
       - References: references.md
       - Learners and exploration design: learners.md
       - Certificates: certify.md
+      - Learning on a real plant: real-plants.md
       - Clustered networks: networks.md
       - Output feedback: output.md
       - Gap studies and Dask: gap.md

@@ -314,6 +314,131 @@ def _plant_modes() -> dict[str, str]:
     return out
 
 
+@group("real_plant")
+def _real_plant() -> dict[str, str]:
+    """docs/real-plants.md: the Kundur system end to end, as the commands print it (run as a user would)."""
+    import json
+    import subprocess
+
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env = dict(os.environ, PYTHONPATH=path)  # the tree under measurement, not an installed sptoolbox
+    kundur = "examples/plants/kundur_two_area.json"
+
+    import re
+
+    def zeros(text: str) -> str:
+        """A round-off zero (``6.5555e-16``, machine-dependent) as ``~0``: the page says so."""
+        return re.sub(r"-?\d+(\.\d+)?e-(1[3-9]|[2-9]\d)", "~0", text)
+
+    def run(*args: str, cwd: Path = ROOT) -> tuple[str, list[str], list[str]]:
+        """``sptoolbox ARGS`` in a fresh process: stdout, and stderr's ``warning:`` and ``error:`` lines."""
+        proc = subprocess.run([sys.executable, "-m", "sptoolbox", *args], cwd=cwd, env=env, capture_output=True,
+                              text=True, timeout=600)
+        err = zeros(proc.stderr).splitlines()
+        return proc.stdout, [x for x in err if x.startswith("warning: ")], [x for x in err if x.startswith("error: ")]
+
+    def table(text: str) -> dict[str, str]:
+        """The ``  label    value`` lines of a command's table, by label."""
+        rows = {}
+        for line in zeros(text).splitlines():
+            if line.startswith("  "):
+                label, _, value = line.strip().partition("  ")
+                rows[label] = value.strip()
+        return rows
+
+    def only(lines: list[str], what: str) -> str:
+        if len(lines) != 1:
+            raise RuntimeError(f"expected one {what} line, got {lines}")
+        return lines[0]
+
+    out: dict[str, str] = {}
+    # (b) the split, on the Kundur file and on the three-area one (eps >= 0.5).
+    ref = table(run("reference", kundur)[0])
+    for key, label in (("ref_plant", "plant"), ("ref_eps", "eps"), ("ref_slow", "eig slow model As"),
+                       ("ref_fast", "eig fast A22/eps"), ("ref_Jbar", "Jbar"),
+                       ("ref_J_kbar", "J of Kbar on full plant"), ("ref_J_opt", "J full optimum")):
+        out[key] = ref[label]
+    text, warned, _ = run("reference", "examples/plants/three_area.json")
+    out["three_warning"] = only(warned, "warning")
+    out["three_ref_eps"] = table(text)["eps"]
+    # (f) learning with the defaults: the table, then the --json keys the page shows.
+    learn = table(run("learn", kundur)[0])
+    for key, label in (("learn_data", "data"), ("learn_rank", "unknowns / rank"), ("learn_iter", "iterations"),
+                       ("learn_residual", "regression residual"), ("learn_unc", "uncertainty of K (data alone)"),
+                       ("learn_gap", "||K - K_ref|| / ||K_ref||"), ("learn_J", "J on full plant (learned / ref)"),
+                       ("learn_stable", "stabilizes the full plant")):
+        out[key] = learn[label]
+    text = run("learn", kundur, "--json")[0]
+    d = json.loads(text)
+    e, u = d["exploration"], d["uncertainty"]
+    out.update({
+        "json_rule_band": e["rule"]["band"], "json_rule_discard": e["rule"]["discard"],
+        "json_rule_record": e["rule"]["record"],
+        "json_band_designed": vecg(e["band_designed"], 4), "json_band_drawn": vecg(e["band_drawn"], 4),
+        "json_n_per_input": str(e["n_per_input"]), "json_K_rel": f"{u['K_rel']:#.4g}",
+        "json_K_rel_max": f"{u['K_rel_max']:#.4g}", "json_gap": f"{d['gap']['K_rel']:#.4g}",
+        "unknowns": str(d["unknowns"]), "experiment_s": f"{d['discard'] + d['exploration_time']:.0f} s",
+    })
+    # (h) the learned gain on the full plant: certify reads K from learn's JSON.
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        (folder / "run.json").write_text(text, encoding="utf-8")
+        cert = table(run("certify", str(ROOT / kundur), "--gain", "run.json", cwd=folder)[0])
+        for key, label in (("cert_verdict", "verdict"), ("cert_decay", "decay rate"),
+                           ("cert_eps_star", "eps* (pencil)"), ("cert_eps_bar", "eps_bar (LMI)"),
+                           ("cert_J", "J on full plant"), ("cert_vs_Jbar", "vs Jbar"),
+                           ("cert_vs_opt", "vs full optimum")):
+            out[key] = cert[label]
+        # Recorded data: simulate stands in for the measurement; learning from it needs the discard by hand.
+        out["discard_arg"] = f"{d['discard']:.0f}"
+        wrote = run("simulate", str(ROOT / kundur), "--out", "data.npz", cwd=folder)[0].strip()
+        out["sim_wrote"] = wrote
+        rec = table(run("learn", "--data", "data.npz", "--design", str(ROOT / kundur), "--interval", "0.01",
+                        "--discard", out["discard_arg"], cwd=folder)[0])
+        out["rec_data"], out["rec_unc"] = rec["data"], rec["uncertainty of K (data alone)"]
+        # (i) what fails, and how it says so: model files a user might write, each with one thing wrong.
+        model = json.loads((ROOT / kundur).read_text(encoding="utf-8"))
+        M = np.asarray(json.loads((ROOT / "examples/plants/kundur_two_area.names.json").read_text())["M"])
+        T = np.zeros((6, 8))
+        for row, (a, b) in enumerate(((0, 1), (2, 3), (4, 5), (6, 7))):  # intra-area differences: the local swings
+            T[row, a], T[row, b] = 1.0, -1.0
+        T[4, :4] = T[5, 4:] = M / M.sum()  # and the system's centre of inertia
+        A = np.asarray(model["A"])
+        A[4:, 4:] = 0.0  # no damping: D = 0
+        K0 = np.asarray(model["design"]["K0"])
+        variants = {"kundur_local_T.json": {"T": T.tolist(), "design": {}},
+                    "kundur_undamped.json": {"A": A.tolist()},
+                    "kundur_K0_zero.json": {"design": {**model["design"], "K0": np.zeros_like(K0).tolist()}},
+                    "kundur_K0_x10.json": {"design": {**model["design"], "K0": (10 * K0).tolist()}}}
+        for name, change in variants.items():
+            (folder / name).write_text(json.dumps({**model, **change}), encoding="utf-8")
+        out["err_inverted"] = only(run("reference", "kundur_local_T.json", cwd=folder)[2], "error")
+        out["err_undamped"] = only(run("reference", "kundur_undamped.json", cwd=folder)[2], "error")
+        out["err_k0"] = only(run("learn", "kundur_K0_zero.json", cwd=folder)[2], "error")
+        text, warned, _ = run("learn", "kundur_K0_x10.json", cwd=folder)
+        out["high_warning"] = only(warned, "warning")
+        out["high_gap"] = table(text)["||K - K_ref|| / ||K_ref||"]
+    # The behaviour loop of 10 K0 on the slow model: its fastest mode, against the fast modes' 7.2 rad/s.
+    from sptoolbox.models import load_model
+
+    plant = load_model(str(ROOT / kundur))
+    As, Bs = plant.system.slow().A, plant.system.slow().B
+    out["high_w"] = f"{np.max(np.abs(np.linalg.eigvals(As - Bs @ (10 * plant.design.K0)))):.0f} rad/s"
+    out["err_rank"] = only(run("learn", kundur, "--samples", "200")[2], "error")
+    out["err_indefinite"] = only(run("learn", kundur, "--band", "0.03,0.3", "--discard", "1.5", "--samples",
+                                     "2000")[2], "error")
+    # (g) an under-excited record (a band like the old default) and a band up to the fast modes.
+    text, warned, _ = run("learn", kundur, "--band", "0.035,0.35", "--samples", "3000", "--interval", "0.1")
+    low = table(text)
+    out.update(low_warning=only(warned, "warning"), low_gap=low["||K - K_ref|| / ||K_ref||"],
+               low_unc=low["uncertainty of K (data alone)"], low_rank=low["unknowns / rank"])
+    text, warned, _ = run("learn", kundur, "--band", "0.7,7", "--samples", "3000", "--interval", "0.1")
+    fast = table(text)
+    out.update(fastband_warning=only(warned, "warning"), fastband_gap=fast["||K - K_ref|| / ||K_ref||"],
+               fastband_unc=fast["uncertainty of K (data alone)"], fastband_residual=fast["regression residual"])
+    return out
+
+
 @group("output")
 def _output():
     """Output feedback on chow-kokotovic-output with the defaults (run_output_learning), and its quick run."""

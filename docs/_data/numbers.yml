@@ -302,6 +302,62 @@ rank:
   band100: '950'
   band30: '387'
   band5: '97'
+real_plant:
+  cert_J: 8.42827  (guaranteed <= 9.81217 for eps' in (0, 0.464681])
+  cert_decay: 0.244 certified (eigenvalue bound 0.24424)
+  cert_eps_bar: 1000  (proven for all eps in (0, 1000])
+  cert_eps_star: inf  (Hurwitz for every eps > 0)
+  cert_verdict: 'STABLE  [lmi, CLARABEL (via cvxpy): optimal; eigenvalues say stable, max Re = -0.2442]'
+  cert_vs_Jbar: 7.59214  (+11 %)
+  cert_vs_opt: 7.98671  (+5.53 %)
+  discard_arg: '40'
+  err_indefinite: 'error: iteration 0: P_0 is indefinite (smallest eigenvalue -0.683): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 7.88e-05)'
+  err_inverted: 'error: kundur_local_T.json: the split given by T inverts the time scales: its fast block''s slowest mode is 3.408 rad/s and the slow model''s fastest 7.34 rad/s (ratio 0.464, need >= min_gap = 1.5); choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a weaker split'
+  err_k0: 'error: K0 does not stabilize the slow model (As, Bs) (max Re eig of the closed loop ~0); Kleinman''s iteration needs a stabilizing initial gain (1 eigenvalue(s) on the imaginary axis (0): undamped or integrating modes)'
+  err_rank: 'error: rank condition fails: [I_sym, I_yu] has numerical rank 20 of the 26 needed (200 intervals, 2 s of data); the exploration input spans roughly bandwidth x duration / pi = 6.28 rad/s x 2 s / pi = 4 dimensions: lengthen the record (to about 13 s) or, where the fast modes leave room, raise the bandwidth (more exploration frequencies, spread up to about 40.8 rad/s) (see docs/theory/algorithm-1.md#rank); here the band ends at 3.344 rad/s (set by the plant''s modes), so 26 unknowns need about 61.1 s of learning data: --samples 6106 at --interval 0.01'
+  err_undamped: 'error: kundur_undamped.json: the fast block of the split given by T is not Hurwitz (4 eigenvalue(s) on the imaginary axis (+-7.197j, +-7.396j): undamped or integrating modes): Assumption 2 fails for these slow states; damp the fast modes or choose T again'
+  experiment_s: 101 s
+  fastband_gap: '0.0389'
+  fastband_residual: 0.0384 (relative, last iteration)
+  fastband_unc: 1.1 % (block jackknife over 8 blocks)
+  fastband_warning: 'warning: the exploration band reaches 7 rad/s, above half the fast bandwidth (7.197 rad/s): there the slow state no longer follows the slow model, so the learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); keep the band below the fast modes (the default does)'
+  high_gap: '0.0346'
+  high_w: 33 rad/s
+  high_warning: 'warning: the data pin the learned gain only to 4.2 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)'
+  json_K_rel: '0.005706'
+  json_K_rel_max: '0.003545'
+  json_band_designed: '[0.3344, 3.344]'
+  json_band_drawn: '[0.3665, 2.970]'
+  json_gap: '0.006769'
+  json_n_per_input: '4'
+  json_rule_band: top = max(min(fast / 20, 10 w_slow), min(w_slow, fast / 2)), bottom = top / 10, with the fast modes' smallest modulus fast = 7.197 rad/s and the slow model's largest w_slow = 3.344 rad/s
+  json_rule_discard: 10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = 0.25 1/s) = 40 s
+  json_rule_record: learning window >= 2.5 pi unknowns / top of the band, and at least 2000 intervals
+  learn_J: 8.42827 / 8.42324
+  learn_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
+  learn_gap: '0.00677'
+  learn_iter: 6 (converged)
+  learn_rank: 26 / 26 (condition 128)
+  learn_residual: 0.00224 (relative, last iteration)
+  learn_stable: True (eigenvalues of the full closed loop)
+  learn_unc: 0.57 % (block jackknife over 8 blocks)
+  low_gap: '0.0756'
+  low_rank: 26 / 26 (condition 3.04e+04)
+  low_unc: 10 % (block jackknife over 8 blocks)  <- see warning
+  low_warning: 'warning: the data pin the learned gain only to 10 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)'
+  rec_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
+  rec_unc: 0.57 % (block jackknife over 8 blocks)
+  ref_J_kbar: '8.42324'
+  ref_J_opt: '7.98671'
+  ref_Jbar: '7.59214'
+  ref_eps: '0.464681'
+  ref_fast: -0.25-7.1929j, -0.25+7.1929j, -0.25-7.3914j, -0.25+7.3914j
+  ref_plant: kundur-two-area (examples/plants/kundur_two_area.json); r = 4 slow, 4 fast, m = 4
+  ref_slow: -0.5, -0.25-3.3351j, -0.25+3.3351j, ~0
+  sim_wrote: 'wrote 101061 samples (101.06 s, learn with --discard 40; y: 4, x: 8, u: 4 columns) to data.npz'
+  three_ref_eps: '0.556627'
+  three_warning: 'warning: eps = 0.557 (the slow model''s fastest mode over the fast block''s slowest): the time scales are weakly separated (eps >= 0.5), so the reduced design has no O(eps) guarantee; check the learned gain on the full plant (sptoolbox certify) and its uncertainty'
+  unknowns: '26'
 reproduce_time:
   full_compute_s: 5.2 s
   full_table_2_s: 3.2 s
