@@ -398,7 +398,7 @@ def _real_plant() -> dict[str, str]:
         out["rec_data"], out["rec_unc"] = rec["data"], rec["uncertainty of K (data alone)"]
         # (i) what fails, and how it says so: model files a user might write, each with one thing wrong.
         model = json.loads((ROOT / kundur).read_text(encoding="utf-8"))
-        M = np.asarray(json.loads((ROOT / "examples/plants/kundur_two_area.names.json").read_text())["M"])
+        M = 1.0 / np.diag(np.asarray(model["B"])[4:, :])  # the inertias: Pm_i enters omega_i' as 1 / M_i
         T = np.zeros((6, 8))
         for row, (a, b) in enumerate(((0, 1), (2, 3), (4, 5), (6, 7))):  # intra-area differences: the local swings
             T[row, a], T[row, b] = 1.0, -1.0

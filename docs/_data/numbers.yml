@@ -303,15 +303,15 @@ rank:
   band30: '387'
   band5: '97'
 real_plant:
-  cert_J: 8.42827  (guaranteed <= 9.81217 for eps' in (0, 0.464681])
+  cert_J: 4.66617  (guaranteed <= 5.68267 for eps' in (0, 0.464681])
   cert_decay: 0.244 certified (eigenvalue bound 0.24424)
   cert_eps_bar: 1000  (proven for all eps in (0, 1000])
   cert_eps_star: inf  (Hurwitz for every eps > 0)
   cert_verdict: 'STABLE  [lmi, CLARABEL (via cvxpy): optimal; eigenvalues say stable, max Re = -0.2442]'
-  cert_vs_Jbar: 7.59214  (+11 %)
-  cert_vs_opt: 7.98671  (+5.53 %)
+  cert_vs_Jbar: 3.79607  (+22.9 %)
+  cert_vs_opt: 4.22728  (+10.4 %)
   discard_arg: '40'
-  err_indefinite: 'error: iteration 0: P_0 is indefinite (smallest eigenvalue -0.683): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 7.88e-05)'
+  err_indefinite: 'error: iteration 0: P_0 is indefinite (smallest eigenvalue -0.683): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 7.88e-05); here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start (--discard, now 1.5 s), lengthen the record (--samples, now 2000) or move the band (--band, now 0.03,0.3 rad/s)'
   err_inverted: 'error: kundur_local_T.json: the split given by T inverts the time scales: its fast block''s slowest mode is 3.408 rad/s and the slow model''s fastest 7.34 rad/s (ratio 0.464, need >= min_gap = 1.5); choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a weaker split'
   err_k0: 'error: K0 does not stabilize the slow model (As, Bs) (max Re eig of the closed loop ~0); Kleinman''s iteration needs a stabilizing initial gain (1 eigenvalue(s) on the imaginary axis (0): undamped or integrating modes)'
   err_rank: 'error: rank condition fails: [I_sym, I_yu] has numerical rank 20 of the 26 needed (200 intervals, 2 s of data); the exploration input spans roughly bandwidth x duration / pi = 6.28 rad/s x 2 s / pi = 4 dimensions: lengthen the record (to about 13 s) or, where the fast modes leave room, raise the bandwidth (more exploration frequencies, spread up to about 40.8 rad/s) (see docs/theory/algorithm-1.md#rank); here the band ends at 3.344 rad/s (set by the plant''s modes), so 26 unknowns need about 61.1 s of learning data: --samples 6106 at --interval 0.01'
@@ -330,10 +330,10 @@ real_plant:
   json_band_drawn: '[0.3665, 2.970]'
   json_gap: '0.006769'
   json_n_per_input: '4'
-  json_rule_band: top = max(min(fast / 20, 10 w_slow), min(w_slow, fast / 2)), bottom = top / 10, with the fast modes' smallest modulus fast = 7.197 rad/s and the slow model's largest w_slow = 3.344 rad/s
+  json_rule_band: top = min(fast / 20, 10 w_slow), raised to min(w_slow, fast / 2) when below w_slow / 2; bottom = top / 10; with the fast modes' smallest modulus fast = 7.197 rad/s and the slow model's largest w_slow = 3.344 rad/s
   json_rule_discard: 10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = 0.25 1/s) = 40 s
   json_rule_record: learning window >= 2.5 pi unknowns / top of the band, and at least 2000 intervals
-  learn_J: 8.42827 / 8.42324
+  learn_J: 4.66617 / 4.66127 (expected over x0 ~ N(0, I) in the model file's coordinates x)
   learn_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
   learn_gap: '0.00677'
   learn_iter: 6 (converged)
@@ -347,9 +347,9 @@ real_plant:
   low_warning: 'warning: the data pin the learned gain only to 10 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)'
   rec_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
   rec_unc: 0.57 % (block jackknife over 8 blocks)
-  ref_J_kbar: '8.42324'
-  ref_J_opt: '7.98671'
-  ref_Jbar: '7.59214'
+  ref_J_kbar: '4.66127'
+  ref_J_opt: '4.22728'
+  ref_Jbar: '3.79607'
   ref_eps: '0.464681'
   ref_fast: -0.25-7.1929j, -0.25+7.1929j, -0.25-7.3914j, -0.25+7.3914j
   ref_plant: kundur-two-area (examples/plants/kundur_two_area.json); r = 4 slow, 4 fast, m = 4
