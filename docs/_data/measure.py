@@ -376,7 +376,7 @@ def _real_plant() -> dict[str, str]:
         "json_rule_record": e["rule"]["record"],
         "json_band_designed": vecg(e["band_designed"], 4), "json_band_drawn": vecg(e["band_drawn"], 4),
         "json_n_per_input": str(e["n_per_input"]), "json_K_rel": f"{u['K_rel']:#.4g}",
-        "json_K_rel_max": f"{u['K_rel_max']:#.4g}", "json_gap": f"{d['gap']['K_rel']:#.4g}",
+        "json_K_rel_max": f"{u['block_K_rel_max']:#.4g}", "json_gap": f"{d['gap']['K_rel']:#.4g}",
         "unknowns": str(d["unknowns"]), "experiment_s": f"{d['discard'] + d['exploration_time']:.0f} s",
     })
     # (h) the learned gain on the full plant: certify reads K from learn's JSON.

@@ -25,6 +25,7 @@ __all__ = [
     "SYSTEM_HELP",
     "fmt_eigs",
     "fmt_matrix",
+    "labelled_gain",
     "print_json",
     "print_table",
 ]
@@ -142,3 +143,17 @@ def print_table(rows: Sequence[tuple[str, str]], title: str | None = None) -> No
     width = max(len(k) for k, _ in rows) if rows else 0
     for key, value in rows:
         print(f"  {key:<{width}}  {value}")
+
+
+def labelled_gain(label: str, K: Any, row_names: list[str], column_names: list[str]) -> list[tuple[str, str]]:
+    """Table rows of a gain ``u = -K v`` with named rows (inputs) and columns (the entries of v).
+
+    The first row is ``label`` with the column names; each further row (empty key) is one input.
+    """
+    cells = [[f"{x:.5g}" for x in row] for row in K]
+    first = max(len(n) for n in row_names)
+    widths = [max(len(c), *(len(r[j]) for r in cells)) for j, c in enumerate(column_names)]
+    head = " " * first + "".join(f"  {c:>{w}}" for c, w in zip(column_names, widths, strict=True))
+    body = [(("", f"{n:<{first}}" + "".join(f"  {c:>{w}}" for c, w in zip(r, widths, strict=True))))
+            for n, r in zip(row_names, cells, strict=True)]
+    return [(label, head), *body]

@@ -21,6 +21,7 @@ from ._common import (
     _positive_int,
     add_min_gap,
     fmt_matrix,
+    labelled_gain,
     print_json,
     print_table,
 )
@@ -206,8 +207,17 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         ("unknowns / rank", f"{data['unknowns']} / {data['rank']} (condition {data['condition']:.3g})"),
         ("iterations", f"{data['iterations']} ({'converged' if data['converged'] else 'NOT converged'})"),
         ("regression residual", f"{_fmt(data['residual'], '.3g')} (relative, last iteration)"),
-        ("learned K", fmt_matrix(data["K"])),
     ]
+    # With names in the model file, the gains are labelled blocks (rows: inputs; columns: the learner's signal).
+    named = plant is not None and getattr(plant, "has_names", False) and args.learner in ("slow", "full", "output")
+    columns = "states" if args.learner == "full" else "slow"
+
+    def gain(label: str, K: Any) -> list[tuple[str, str]]:
+        if not named:
+            return [(label, fmt_matrix(K))]
+        return labelled_gain(label, K, plant.names["inputs"], plant.names[columns])
+
+    rows += gain("learned K", data["K"])
     u = data.get("uncertainty")
     if u is not None:
         flag = "" if not u["failed"] and u["K_rel"] != "inf" and u["K_rel"] <= u["threshold"] else "  <- see warning"
@@ -216,7 +226,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                      f"{u['n_blocks']} blocks){flag}"))
     if run.reference_K is not None:
         rows += [
-            (f"reference K ({data['reference']['what']})", fmt_matrix(data["reference"]["K"])),
+            *gain(f"reference K ({data['reference']['what']})", data["reference"]["K"]),
             ("||K - K_ref|| / ||K_ref||", f"{data['gap']['K_rel']:.3g}"),
             ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"
              + (f" ({data['J_convention']})" if data.get("J_convention") else "")),

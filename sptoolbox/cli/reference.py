@@ -17,6 +17,7 @@ from ._common import (
     add_min_gap,
     fmt_eigs,
     fmt_matrix,
+    labelled_gain,
     print_json,
     print_table,
 )
@@ -59,7 +60,7 @@ def _cmd_reference(args: argparse.Namespace) -> int:
         # states); without them, one line as always.
         if not plant.has_names:
             return [(label, fmt_matrix(K))]
-        return _labelled(label, K, names["inputs"], names[columns])
+        return labelled_gain(label, K, names["inputs"], names[columns])
 
     rows = [
         ("plant", f"{plant.name} ({plant.source}); r = {s.n_slow} slow, {s.n_fast} fast, m = {s.n_inputs}"),
@@ -93,20 +94,6 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"  note: {note}")
     return EXIT_OK
-
-
-def _labelled(label: str, K: Any, row_names: list[str], column_names: list[str]) -> list[tuple[str, str]]:
-    """Table rows of a gain ``u = -K v`` with named rows (inputs) and columns (the entries of v).
-
-    The first row is ``label`` with the column names; each further row (empty key) is one input.
-    """
-    cells = [[f"{x:.5g}" for x in row] for row in K]
-    first = max(len(n) for n in row_names)
-    widths = [max(len(c), *(len(r[j]) for r in cells)) for j, c in enumerate(column_names)]
-    head = " " * first + "".join(f"  {c:>{w}}" for c, w in zip(column_names, widths, strict=True))
-    body = [(("", f"{n:<{first}}" + "".join(f"  {c:>{w}}" for c, w in zip(r, widths, strict=True))))
-            for n, r in zip(row_names, cells, strict=True)]
-    return [(label, head), *body]
 
 
 def _network_reference(plant: Any, args: argparse.Namespace) -> int:

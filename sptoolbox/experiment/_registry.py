@@ -103,9 +103,9 @@ def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
     settings = dataclasses.replace(settings, band=(float(band[0]), float(band[1])))
     if setup.band_limit is not None and band[1] > setup.band_limit:
         warn(
-            f"the exploration band reaches {band[1]:.4g} rad/s, above half the fast bandwidth "
-            f"({2 * setup.band_limit:.4g} rad/s): there the slow state no longer follows the slow model, so the "
-            "learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); "
+            f"the exploration band reaches {band[1]:.4g} rad/s, above {setup.band_limit:.4g} rad/s, half the fast "
+            f"bandwidth {2 * setup.band_limit:.4g} rad/s: there the slow state no longer follows the slow model, so "
+            "the learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); "
             "keep the band below the fast modes (the default does)", SptoolboxWarning)
     exploration = design_quiet_exploration(setup.n_explore, band, unknowns, settings)
     discard = discard_window(settings, setup.default_discard)
@@ -168,8 +168,13 @@ def run_experiment(
         unknowns = n_unknowns(*setup.dims)
         seconds = RECORD_CYCLES * np.pi * unknowns / settings.band[1]
         where = "set by the plant's modes" if "band" in setup.notes else "as given"
+        text = str(exc).splitlines()[0]
+        if setup.band_limit is not None:
+            # The learner, blind to the fast modes, may advise more bandwidth; a reduced learner's band must stay
+            # below them, so the record is the way out: keep the learner's diagnosis, replace its advice.
+            text = text.split("; ")[0]
         raise RankError(
-            f"{str(exc).splitlines()[0]}; here the band ends at {settings.band[1]:.4g} rad/s ({where}), so "
+            f"{text}; here the band ends at {settings.band[1]:.4g} rad/s ({where}), so "
             f"{unknowns} unknowns need about {seconds:.3g} s of learning data: "
             f"--samples {int(np.ceil(seconds / settings.interval))} at --interval {settings.interval:g}"
         ) from None

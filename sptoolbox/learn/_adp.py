@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numbers
 import time
-import warnings
 from typing import Any, ClassVar
 
 import numpy as np
 
+from sptoolbox._core._warn import warn
 from sptoolbox.errors import DataError, ModelError
 
 from ._base import Estimator, Interval, optional
@@ -215,19 +215,18 @@ class OffPolicyADP(Estimator):
         )  # fmt: skip
         if not result.converged:
             last = result.history[-1]
-            warnings.warn(
+            warn(
                 f"{type(self).__name__}: no convergence in {result.n_iter} iteration(s) "
                 f"(||P_k - P_(k-1)|| = {last.dP:.3g}, tol = {self.tol:g}); keeping the last iterate",
                 RuntimeWarning,
-                stacklevel=2,
             )
 
         if not data.well_conditioned:
-            warnings.warn(
+            warn(
                 f"{type(self).__name__}: the data matrix is ill-conditioned (condition {data.condition:.3g}): the "
-                "learned gain may be far from the optimum; explore longer or with more bandwidth",
+                "learned gain may be far from the optimum; explore longer, or with a band that reaches the slow "
+                "modes (for the slow learner, still below the fast ones)",
                 RuntimeWarning,
-                stacklevel=2,
             )
         self.K_ = result.K
         self.P_ = result.P

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numbers
 import time
-import warnings
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -21,6 +20,7 @@ import scipy.linalg
 
 from sptoolbox._core._checks import check_partition
 from sptoolbox._core._clusters import averaging_map
+from sptoolbox._core._warn import warn
 from sptoolbox.errors import ConvergenceError, DataError, DimensionError, ModelError
 
 from ._adp import OffPolicyADP
@@ -360,7 +360,7 @@ class DecentralizedClusterADP(ClusterADP):
         n_done = min(len(p.block_K_rel) for p in parts)  # a cluster's jackknife stops at its first failed refit
         blocks = tuple(max(p.block_K_rel[b] for p in parts) for b in range(n_done))
         return GainUncertainty(K_rel=float(np.sqrt(np.sum(np.square(se)))) / norm_K,
-                               K_rel_max=max(p.K_rel_max for p in parts), n_blocks=B, block_K_rel=blocks,
+                               block_K_rel_max=max(p.block_K_rel_max for p in parts), n_blocks=B, block_K_rel=blocks,
                                failed=failed)
 
     def fit(self, trajectory: Any) -> DecentralizedClusterADP:
@@ -408,8 +408,8 @@ class DecentralizedClusterADP(ClusterADP):
         gains, Ps, histories, iters, datas, conv, weights = [], [], [], [], [], [], []
         for a, (data, res, QR) in enumerate(results):
             if not res.converged:
-                warnings.warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
-                              "keeping its last iterate", RuntimeWarning, stacklevel=2)
+                warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
+                     "keeping its last iterate", RuntimeWarning)
             gains.append(res.K)
             Ps.append(res.P)
             histories.append(res.history)

@@ -51,7 +51,7 @@ class GainUncertainty:
     ----------
     K_rel : float
         Jackknife standard error of ``K`` relative to ``||K||`` (Frobenius); ``inf`` when a refit failed.
-    K_rel_max : float
+    block_K_rel_max : float
         Largest ``||K_(b) - K|| / ||K||`` over the blocks (``inf`` when a refit failed).
     n_blocks : int
         Blocks the record was cut into.
@@ -66,7 +66,7 @@ class GainUncertainty:
     """
 
     K_rel: float
-    K_rel_max: float
+    block_K_rel_max: float
     n_blocks: int
     block_K_rel: tuple[float, ...]
     failed: tuple[str, ...] = ()
@@ -79,7 +79,7 @@ class GainUncertainty:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (``uncertainty`` of ``sptoolbox learn --json``)."""
-        return {"K_rel": json_number(self.K_rel), "K_rel_max": json_number(self.K_rel_max),
+        return {"K_rel": json_number(self.K_rel), "block_K_rel_max": json_number(self.block_K_rel_max),
                 "n_blocks": self.n_blocks, "block_K_rel": [json_number(v) for v in self.block_K_rel],
                 "failed": list(self.failed), "method": self.method, "threshold": UNCERTAINTY_WARN}
 
@@ -150,8 +150,8 @@ def jackknife_gain(
         gains.append(res.K)
         rel.append(float(np.linalg.norm(res.K - K)) / norm_K)
     if failed or len(gains) < 2:
-        return GainUncertainty(K_rel=float("inf"), K_rel_max=float("inf"), n_blocks=B, block_K_rel=tuple(rel),
+        return GainUncertainty(K_rel=float("inf"), block_K_rel_max=float("inf"), n_blocks=B, block_K_rel=tuple(rel),
                                failed=tuple(failed))
     stack = np.stack(gains)
     spread = float(np.sqrt((B - 1) / B * np.sum((stack - stack.mean(axis=0)) ** 2)))
-    return GainUncertainty(K_rel=spread / norm_K, K_rel_max=max(rel), n_blocks=B, block_K_rel=tuple(rel))
+    return GainUncertainty(K_rel=spread / norm_K, block_K_rel_max=max(rel), n_blocks=B, block_K_rel=tuple(rel))

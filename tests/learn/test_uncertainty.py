@@ -78,7 +78,7 @@ def test_jackknife_gain_refits_from_the_learned_gain(simulate):
     u = jackknife_gain(data, np.eye(2), np.eye(1), K, n_blocks=4)
     assert u.n_blocks == 4 and u.K_rel < 1e-4
     d = u.to_dict()
-    assert set(d) == {"K_rel", "K_rel_max", "n_blocks", "block_K_rel", "failed", "method", "threshold"}
+    assert set(d) == {"K_rel", "block_K_rel_max", "n_blocks", "block_K_rel", "failed", "method", "threshold"}
     assert d["threshold"] == UNCERTAINTY_WARN == 0.03
 
 
