@@ -28,6 +28,8 @@ __all__ = [
     "SptoolboxWarning",
     "UncertaintyWarning",
     "WeakSeparationWarning",
+    "ConditioningWarning",
+    "ConvergenceWarning",
 ]
 
 
@@ -102,3 +104,11 @@ class UncertaintyWarning(SptoolboxWarning):
 
 class WeakSeparationWarning(SptoolboxWarning):
     """The time scales are weakly separated (eps near or above 1): the reduced design has no O(eps) guarantee."""
+
+
+class ConditioningWarning(SptoolboxWarning, RuntimeWarning):
+    """A learner's data matrix is ill-conditioned: the gain may be far from the optimum (also a RuntimeWarning)."""
+
+
+class ConvergenceWarning(SptoolboxWarning, RuntimeWarning):
+    """An iteration stopped at its cap without meeting its stopping rule (also a RuntimeWarning)."""

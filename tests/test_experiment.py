@@ -7,6 +7,7 @@ they were merged into :mod:`sptoolbox.experiment`: the registry must reproduce t
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -62,7 +63,7 @@ def _plant(name: str) -> Any:
 
 #: Keys added to the summary since it was recorded (the gain's uncertainty; the band as designed and as drawn and
 #: the rule behind the defaults): additions only, every recorded key keeps its place and value.
-ADDED = {"uncertainty", "band_drawn", "band_designed", "rule", "J_convention"}
+ADDED = {"uncertainty", "band_drawn", "band_designed", "rule", "J_convention", "rms_per_input"}
 
 
 def _same(before: Any, after: Any, path: str = "") -> None:
@@ -225,7 +226,8 @@ def test_a_band_over_the_fast_modes_and_a_destabilizing_gain_warn(chow_kokotovic
     with pytest.warns(SptoolboxWarning) as record:
         run_learning(chow_kokotovic, "slow", LearningSettings(band=(100.0, 200.0)))
     texts = [str(w.message) for w in record]
-    assert any(t.startswith("the exploration band reaches 200 rad/s, above half the fast bandwidth") for t in texts)
+    assert any(t.startswith("the exploration band reaches 200 rad/s, above 23.25 rad/s, half the fast bandwidth")
+               for t in texts)
     assert all(w.filename == __file__ for w in record)  # attributed to the caller, not to the library
 
 
@@ -235,3 +237,35 @@ def test_a_rank_failure_names_the_band_and_the_record_it_needs(chow_kokotovic):
     with pytest.raises(RankError, match=r"here the band ends at 0\.05 rad/s \(as given\), so 5 unknowns need about "
                        r"785 s of learning data: --samples 78540 at --interval 0\.01$"):
         run_learning(chow_kokotovic, "slow", LearningSettings(band=(0.01, 0.05), n_intervals=3, discard=0.0))
+
+
+def test_an_aggressive_behaviour_gain_and_a_long_discard_warn(chow_kokotovic):
+    from sptoolbox.errors import SptoolboxWarning
+
+    fast = dataclasses.replace(chow_kokotovic, design=dataclasses.replace(chow_kokotovic.design,
+                                                                            K0=np.array([[200.0, 30.0]])))
+    with pytest.warns(SptoolboxWarning, match=r"K0 makes the slow closed loop faster than the fast modes"):
+        run_experiment(fast, "slow", LearningSettings(n_intervals=300))
+    # A lightly damped fast mode: the default discard dwarfs the learning window, and says so.
+    from sptoolbox.errors import ConvergenceError
+
+    with pytest.warns(SptoolboxWarning, match=r"^the default discard, 40 s .* 7 times the 6 s learning window"):
+        try:  # so short a window may well not learn; the warning comes first
+            run_learning(_kundur(), "slow", LearningSettings(n_intervals=600, uncertainty_blocks=None))
+        except ConvergenceError:
+            pass
+
+
+def test_the_record_rule_shows_its_numbers_and_the_test_signal_its_size():
+    d = run_learning(_kundur(), "slow").to_dict()
+    assert d["exploration"]["rule"]["record"].endswith(": 6106 intervals of 0.01 s = 61.06 s for 26 unknowns and "
+                                                       "a band top of 3.344 rad/s")
+    rms = d["exploration"]["rms_per_input"]
+    assert len(rms) == 4 and all(v > 0 for v in rms)
+
+
+def test_the_learners_own_warnings_are_the_toolboxs():
+    from sptoolbox.errors import ConditioningWarning, ConvergenceWarning, SptoolboxWarning
+
+    assert issubclass(ConditioningWarning, SptoolboxWarning) and issubclass(ConditioningWarning, RuntimeWarning)
+    assert issubclass(ConvergenceWarning, SptoolboxWarning) and issubclass(ConvergenceWarning, RuntimeWarning)

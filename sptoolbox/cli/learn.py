@@ -209,13 +209,15 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         ("regression residual", f"{_fmt(data['residual'], '.3g')} (relative, last iteration)"),
     ]
     # With names in the model file, the gains are labelled blocks (rows: inputs; columns: the learner's signal).
-    named = plant is not None and getattr(plant, "has_names", False) and args.learner in ("slow", "full", "output")
+    # (--data --design without SYSTEM: the design file's names.)
+    labels = plant if plant is not None else design_plant
+    named = labels is not None and getattr(labels, "has_names", False) and args.learner in ("slow", "full", "output")
     columns = "states" if args.learner == "full" else "slow"
 
     def gain(label: str, K: Any) -> list[tuple[str, str]]:
         if not named:
             return [(label, fmt_matrix(K))]
-        return labelled_gain(label, K, plant.names["inputs"], plant.names[columns])
+        return labelled_gain(label, K, labels.names["inputs"], labels.names[columns])
 
     rows += gain("learned K", data["K"])
     u = data.get("uncertainty")
@@ -306,7 +308,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(f"wrote {summary['samples']} samples ({summary['duration']:g} s, learn with --discard {discard:.3g}; "
+        print(f"wrote {summary['samples']} samples ({summary['duration']:g} s, learn with --discard {discard:.3g} "
+              f"--interval {settings.interval:g}; "
               f"y: {summary['columns']['y']}, "
               f"x: {summary['columns']['x']}, u: {summary['columns']['u']} columns) to {path}")
     return EXIT_OK

@@ -55,6 +55,10 @@ __all__ = [
     "run_network_output_learning",
 ]
 
+#: What to change when the data do not pin a gain down, in the names of LearningSettings and of the command line.
+_ADVICE = ("lengthen the record (n_intervals, --samples), move the band toward the slow modes (band, --band) or drop "
+           "more of the start (discard, --discard)")
+
 #: Every registered learner, keyed by ``(family, name)``: ``("sp", "slow" | "full" | "output")`` and
 #: ``("network", "full" | "central" | "decentral" | "output-central" | "output-full")``.
 LEARNERS: dict[tuple[Family, str], LearnerSpec] = {
@@ -100,6 +104,9 @@ def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
         rule = setup.record_rule
         n = rule(band, unknowns, settings.interval) if rule is not None else DEFAULT_INTERVALS
         settings = dataclasses.replace(settings, n_intervals=n)
+        if "record" in setup.notes:
+            setup.notes["record"] += (f": {n} intervals of {settings.interval:g} s = {n * settings.interval:.4g} s for "
+                                      f"{unknowns} unknowns and a band top of {band[1]:.4g} rad/s")
     settings = dataclasses.replace(settings, band=(float(band[0]), float(band[1])))
     if setup.band_limit is not None and band[1] > setup.band_limit:
         warn(
@@ -109,6 +116,12 @@ def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
             "keep the band below the fast modes (the default does)", SptoolboxWarning)
     exploration = design_quiet_exploration(setup.n_explore, band, unknowns, settings)
     discard = discard_window(settings, setup.default_discard)
+    window = settings.n_intervals * settings.interval
+    if settings.discard is None and discard > 5 * window:
+        warn(f"the default discard, {discard:.4g} s (ten time constants of the slowest-decaying fast mode), is "
+             f"{discard / window:.0f} times the {window:.4g} s learning window: a fast mode this lightly damped makes "
+             "the experiment long; a shorter discard (discard / --discard) may do as well, as its uncertainty will "
+             "tell", SptoolboxWarning)
     traj = spec.simulate(plant, setup, exploration, record_length(settings, discard), settings)
     return traj, exploration, discard, settings
 
@@ -156,13 +169,20 @@ def run_experiment(
         est, observer = spec.fit(plant, setup, traj, settings, discard)
     except ConvergenceError as exc:
         text = str(exc).splitlines()[0]
-        if "P_0 is indefinite" not in text or spec.kind.startswith("output"):
+        if "is indefinite" not in text or spec.kind.startswith("output"):
             raise  # (the output learners' message already names the observer's estimate as the cause)
         # The experiment checked that the behaviour gain stabilizes the plant, so the data are at fault.
-        raise ConvergenceError(
-            f"{text}; here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start "
-            f"(--discard, now {discard:.3g} s), lengthen the record (--samples, now {settings.n_intervals}) or move "
-            f"the band (--band, now {settings.band[0]:.3g},{settings.band[1]:.3g} rad/s)", exc.history) from None
+        band = f"move the band (band, --band; now {settings.band[0]:.3g},{settings.band[1]:.3g} rad/s)"
+        changes = [f"drop more of the start (discard, --discard; now {discard:.3g} s)",
+                   f"lengthen the record (n_intervals, --samples; now {settings.n_intervals})", band]
+        if settings.noise_std > 0:
+            changes.insert(0, f"average the noise with longer intervals (interval, --interval; now "
+                              f"{settings.interval:g} s)")
+        if setup.band_limit is not None and settings.band[1] > setup.band_limit:
+            changes.insert(0, changes.pop(changes.index(band)) + ": it reaches above the fast modes' half")
+        first = "K0 was checked to stabilize the plant" if "P_0 is" in text else "K0 stabilizes the plant (checked)"
+        raise ConvergenceError(f"{text}; here {first}, so the data are at fault: " + ", ".join(changes[:-1])
+                               + f" or {changes[-1]}", exc.history) from None
     except RankError as exc:
         # The learner sees only the data; the experiment knows the band and the plant's modes behind it.
         unknowns = n_unknowns(*setup.dims)
@@ -224,20 +244,18 @@ def gain_uncertainty(est: Any, settings: LearningSettings) -> tuple[GainUncertai
         warn(
             f"the record is too short to check the learned gain: without one of its {u.n_blocks} blocks the data no "
             f"longer determine it ({u.failed[0]}); the gain rests on about the least data that could give it: "
-            "lengthen the record (--samples) to have it checked", UncertaintyWarning)
+            "lengthen the record (n_intervals, --samples) to have it checked", UncertaintyWarning)
     elif u.failed:
         warn(
             f"the learned gain is not supported by its own data: refitting without one block of the record failed "
-            f"({u.failed[0]}); lengthen the record (--samples), move the band toward the slow modes (--band) or "
-            "drop more of the start (--discard)", UncertaintyWarning)
+            f"({u.failed[0]}); {_ADVICE}", UncertaintyWarning)
     elif u.K_rel > UNCERTAINTY_WARN:
         worst = int(np.argmax(u.block_K_rel))
-        where = ("the first block (a transient left in? raise --discard)" if worst == 0 else
+        where = ("the first block (a transient left in? raise discard, --discard)" if worst == 0 else
                  f"block {worst} of {u.n_blocks}")
         warn(
             f"the data pin the learned gain only to {100 * u.K_rel:.2g} % (block jackknife over {u.n_blocks} "
-            f"blocks; above {100 * UNCERTAINTY_WARN:g} %; most sensitive to {where}): lengthen the record "
-            "(--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)",
+            f"blocks; above {100 * UNCERTAINTY_WARN:g} %; most sensitive to {where}): {_ADVICE}",
             UncertaintyWarning)
     return u, seconds
 

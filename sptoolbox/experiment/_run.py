@@ -168,6 +168,9 @@ class LearningRun:
                                   "band_drawn": drawn,
                                   "band_designed": None if designed is None else [float(b) for b in designed],
                                   "n_per_input": int(self.exploration.n_per_input),
+                                  # RMS of e(t) on each input channel: the size of the test signal injected.
+                                  "rms_per_input": [float(v) for v in
+                                                    np.sqrt(0.5 * np.sum(self.exploration.amplitudes**2, axis=1))],
                                   "seed": None if self.settings is None else self.settings.seed,
                                   "rule": dict(self.notes)}
         return out

@@ -10,7 +10,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import DataError
+from .._core._warn import warn
+from ..errors import DataError, SptoolboxWarning
 from ..learn import FullStateADP, OffPolicyADP, SlowStateADP
 from ..models import Design, Plant
 from ..sim import Trajectory
@@ -69,7 +70,7 @@ def default_notes(system: Any) -> dict[str, str]:
         "discard": (f"10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = {decay:.4g} 1/s) = "
                     f"{boundary_layer(decay):.4g} s"),
         "record": (f"learning window >= {RECORD_CYCLES:g} pi unknowns / top of the band, and at least "
-                   f"{DEFAULT_INTERVALS} intervals"),
+                   f"{DEFAULT_INTERVALS} intervals"),  # the numbers are filled in once the band is known
     }
 
 
@@ -130,6 +131,14 @@ def check_initial_gain(
             f"{gain} stabilizes the slow model but not the full plant at eps = {s.eps:g} (max Re eig of the "
             "full closed loop {margin:.4g}): the behaviour policy u = -K0 y + e(t) would drive the experiment "
             "unbounded; give a K0 that stabilizes the full plant (see `sptoolbox certify` for its eps*)"))
+        # A behaviour gain that makes the slow loop as fast as the fast modes breaks the experiment's own time-scale
+        # separation: the slow state then excites the fast modes, and the data leave the slow model.
+        w_loop = float(np.max(np.abs(np.linalg.eigvals(A - B @ K0)))) if np.any(K0) else 0.0
+        if w_loop > s.fast_bandwidth:
+            warn(f"{key} makes the slow closed loop faster than the fast modes (its fastest mode {w_loop:.4g} rad/s, "
+                 f"the fast modes from {s.fast_bandwidth:.4g} rad/s): the slow state then excites the fast modes and "
+                 f"the data follow the slow model less well; use a gentler {key} (a slow loop below the fast modes)",
+                 SptoolboxWarning)
     return np.asarray(K0, dtype=float)
 
 

@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from sptoolbox._core._warn import warn
-from sptoolbox.errors import DataError, ModelError
+from sptoolbox.errors import ConditioningWarning, ConvergenceWarning, DataError, ModelError
 
 from ._base import Estimator, Interval, optional
 from ._data import as_signal, build_data_matrices
@@ -218,7 +218,7 @@ class OffPolicyADP(Estimator):
             warn(
                 f"{type(self).__name__}: no convergence in {result.n_iter} iteration(s) "
                 f"(||P_k - P_(k-1)|| = {last.dP:.3g}, tol = {self.tol:g}); keeping the last iterate",
-                RuntimeWarning,
+                ConvergenceWarning,
             )
 
         if not data.well_conditioned:
@@ -226,7 +226,7 @@ class OffPolicyADP(Estimator):
                 f"{type(self).__name__}: the data matrix is ill-conditioned (condition {data.condition:.3g}): the "
                 "learned gain may be far from the optimum; explore longer, or with a band that reaches the slow "
                 "modes (for the slow learner, still below the fast ones)",
-                RuntimeWarning,
+                ConditioningWarning,
             )
         self.K_ = result.K
         self.P_ = result.P

@@ -21,7 +21,7 @@ import scipy.linalg
 from sptoolbox._core._checks import check_partition
 from sptoolbox._core._clusters import averaging_map
 from sptoolbox._core._warn import warn
-from sptoolbox.errors import ConvergenceError, DataError, DimensionError, ModelError
+from sptoolbox.errors import ConvergenceError, ConvergenceWarning, DataError, DimensionError, ModelError
 
 from ._adp import OffPolicyADP
 from ._base import Check, Interval, Options, optional
@@ -409,7 +409,7 @@ class DecentralizedClusterADP(ClusterADP):
         for a, (data, res, QR) in enumerate(results):
             if not res.converged:
                 warn(f"{type(self).__name__}: cluster {a} did not converge in {res.n_iter} iteration(s); "
-                     "keeping its last iterate", RuntimeWarning)
+                     "keeping its last iterate", ConvergenceWarning)
             gains.append(res.K)
             Ps.append(res.P)
             histories.append(res.history)

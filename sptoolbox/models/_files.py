@@ -241,6 +241,11 @@ def load_model(
     >>> plant.system.eps, plant.system.n_slow
     (0.01, 2)
     """
+    if not isinstance(source, str | os.PathLike):
+        raise ModelFileError(
+            f"load_model takes a built-in name or a model-file path; found a {type(source).__name__} (for a "
+            "python-control StateSpace or matrices, use sptoolbox.models.decompose(sys, T=...) or parse_model(dict))"
+        )
     key = str(source)
     if key in CATALOGUE:
         return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps, min_gap=min_gap)

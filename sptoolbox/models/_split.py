@@ -18,7 +18,7 @@ from ..errors import AssumptionError, DimensionError, ModelError, WeakSeparation
 from ._checks import as_matrix, check_eps, check_shape
 from ._lti import LTISystem, from_statespace
 
-__all__ = ["Split", "WEAK_EPS", "as_lti", "split_coordinates"]
+__all__ = ["SLOW_MODE_MISMATCH", "Split", "WEAK_EPS", "as_lti", "slow_mode_mismatch", "split_coordinates"]
 
 #: From this eps on (the slow model's fastest rate over the fast block's slowest), a split warns
 #: (:class:`~sptoolbox.errors.WeakSeparationWarning`): the reduced design then has no O(eps) guarantee.
@@ -47,6 +47,25 @@ class Split(NamedTuple):
     fast_eigenvalues: np.ndarray
 
 
+#: A given T whose slow model places a slow mode farther than this (relative to the slowest r modes' largest
+#: modulus) from every one of the plant's r slowest modes warns: T does not follow the slow subspace.
+SLOW_MODE_MISMATCH = 0.1
+
+
+def slow_mode_mismatch(lam_slow_model: np.ndarray, lam_plant: np.ndarray) -> float:
+    """How far the slow model's modes are from the plant's ``r`` slowest (by modulus), relative to their scale.
+
+    ``max_i min_j |mu_i - lambda_j| / max_j |lambda_j|`` over the slow model's modes ``mu`` and the plant's ``r``
+    eigenvalues of smallest modulus ``lambda`` (``r`` = the number of slow states); 0 when every mode sits on one.
+    """
+    r = lam_slow_model.size
+    slowest = lam_plant[np.argsort(np.abs(lam_plant), kind="stable")[:r]]
+    scale = float(np.max(np.abs(slowest)))
+    if scale == 0:
+        return 0.0 if float(np.max(np.abs(lam_slow_model))) == 0 else np.inf
+    return float(np.max(np.min(np.abs(lam_slow_model[:, None] - slowest[None, :]), axis=1))) / scale
+
+
 def _given_split_rates(Ah: np.ndarray, r: int, *, min_gap: float) -> tuple[float, float]:
     """``(w_slow, w_fast)`` of a given split: the slow model's largest and the fast block's smallest modulus.
 
@@ -66,14 +85,29 @@ def _given_split_rates(Ah: np.ndarray, r: int, *, min_gap: float) -> tuple[float
     w_slow = float(np.max(np.abs(lam_slow)))
     w_fast = float(np.min(np.abs(lam_fast)))
     if w_slow > 0 and not w_fast >= min_gap * w_slow:
-        inverted = "inverts the time scales" if w_fast < w_slow else "does not separate the time scales"
+        inverted = w_fast < w_slow
         raise AssumptionError(
-            f"the split given by T {inverted}: its fast block's slowest mode is {w_fast:.4g} rad/s and the slow "
-            f"model's fastest {w_slow:.4g} rad/s (ratio {w_fast / w_slow:.3g}, need >= min_gap = {min_gap:g}); "
-            "choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a "
-            "weaker split"
+            f"the split given by T {'inverts' if inverted else 'does not separate'} the time scales: its fast "
+            f"block's slowest mode is {w_fast:.4g} rad/s and the slow model's fastest {w_slow:.4g} rad/s (ratio "
+            f"{w_fast / w_slow:.3g}, need >= min_gap = {min_gap:g}); choose T (the slow states) again"
+            + ("" if inverted else ", or set min_gap lower (model file key, or --min-gap) to accept a weaker split")
         )
+    mismatch = slow_mode_mismatch(lam_slow, np.linalg.eigvals(Ah))
+    if mismatch > SLOW_MODE_MISMATCH:
+        warn(
+            f"the slow model of this T misplaces the plant's slow modes by {100 * mismatch:.0f} % (its modes "
+            f"{_moduli(lam_slow)} rad/s in modulus, the plant's {r} slowest {_moduli(np.linalg.eigvals(Ah), r)}): T "
+            "does not follow the slow subspace, so Kbar and the learned gain are those of a poor slow model; choose "
+            "T as aggregates of the coherent groups (e.g. inertia-weighted averages of each area)",
+            WeakSeparationWarning)
     return w_slow, w_fast
+
+
+def _moduli(lam: np.ndarray, r: int | None = None) -> str:
+    """The distinct moduli (3 digits; round-off zeros as 0) of ``lam``, or of its ``r`` smallest."""
+    mods = np.sort(np.abs(lam))[: lam.size if r is None else r]
+    mods = np.where(mods <= 1e-9 * max(1.0, float(mods.max(initial=0.0))), 0.0, mods)
+    return ", ".join(dict.fromkeys(f"{m:.3g}" for m in mods))
 
 
 def as_lti(A: Any, B: Any, C: Any) -> LTISystem:

@@ -159,7 +159,7 @@ def test_warnings_are_one_line_without_the_library_path(capsys):
     assert code == 0
     lines = err.strip().splitlines()
     assert lines and all(line.startswith("warning: ") for line in lines), err
-    assert any("above half the fast bandwidth" in line for line in lines)
+    assert any("half the fast bandwidth" in line for line in lines)
     assert "sptoolbox/" not in err and ".py" not in err  # the message, not the source line of the library
     assert "<- see warning" in out
 

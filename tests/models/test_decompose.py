@@ -133,3 +133,15 @@ def test_undamped_fast_modes_are_named_on_the_imaginary_axis():
     with pytest.raises(AssumptionError, match=r"fast block of the split given by T is not Hurwitz \(2 eigenvalue\(s\) "
                        r"on the imaginary axis \(\+-7\.2j\): undamped"):
         decompose(A, B, T=T)
+
+
+def test_a_T_that_misses_the_slow_subspace_warns():
+    # Two slow modes (-0.5, -1) weakly coupled to a fast one (-20); T mixes a slow and the fast state.
+    A = np.array([[-0.5, 0.0, 0.1], [0.0, -1.0, 0.1], [0.1, 0.1, -20.0]])
+    B = np.eye(3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        decompose(A, B, T=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))  # the slow states: no warning
+    with pytest.warns(WeakSeparationWarning, match=r"^the slow model of this T misplaces the plant's slow modes by "
+                      r"\d+ % .*choose T as aggregates"):
+        decompose(A, B, T=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]), min_gap=1.1)

@@ -181,3 +181,11 @@ def test_min_gap_refused_without_a_split():
         parse_model({**CK, "min_gap": 3}, source="ck.json")
     with pytest.raises(ModelFileError, match="min_gap applies to kind 'lti'"):
         load_model("network25", min_gap=3)
+
+
+def test_load_model_refuses_what_is_not_a_path():
+    import control as ct
+
+    with pytest.raises(ModelFileError, match=r"^load_model takes a built-in name or a model-file path; found a "
+                       r"StateSpace .*decompose"):
+        load_model(ct.ss(-1.0, 1.0, 1.0, 0.0))
