@@ -416,7 +416,9 @@ def _real_plant() -> dict[str, str]:
         out["err_undamped"] = only(run("reference", "kundur_undamped.json", cwd=folder)[2], "error")
         out["err_k0"] = only(run("learn", "kundur_K0_zero.json", cwd=folder)[2], "error")
         text, warned, _ = run("learn", "kundur_K0_x10.json", cwd=folder)
-        out["high_warning"] = only(warned, "warning")
+        if len(warned) != 2:
+            raise RuntimeError(f"expected the K0 warning and the uncertainty warning, got {warned}")
+        out["high_k0_warning"], out["high_warning"] = sorted(warned, key=lambda w: "K0 makes" not in w)
         out["high_gap"] = table(text)["||K - K_ref|| / ||K_ref||"]
     # The behaviour loop of 10 K0 on the slow model: its fastest mode, against the fast modes' 7.2 rad/s.
     from sptoolbox.models import load_model

@@ -329,8 +329,8 @@ real_plant:
   cert_vs_Jbar: 3.79607  (+22.9 %)
   cert_vs_opt: 4.22728  (+10.4 %)
   discard_arg: '40'
-  err_indefinite: 'error: iteration 0: P_0 is indefinite (smallest eigenvalue -0.683): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 7.88e-05); here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start (--discard, now 1.5 s), lengthen the record (--samples, now 2000) or move the band (--band, now 0.03,0.3 rad/s)'
-  err_inverted: 'error: kundur_local_T.json: the split given by T inverts the time scales: its fast block''s slowest mode is 3.408 rad/s and the slow model''s fastest 7.34 rad/s (ratio 0.464, need >= min_gap = 1.5); choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a weaker split'
+  err_indefinite: 'error: iteration 0: P_0 is indefinite (smallest eigenvalue -0.683): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 7.88e-05); here K0 was checked to stabilize the plant, so the data are at fault: drop more of the start (discard, --discard; now 1.5 s), lengthen the record (n_intervals, --samples; now 2000) or move the band (band, --band; now 0.03,0.3 rad/s)'
+  err_inverted: 'error: kundur_local_T.json: the split given by T inverts the time scales: its fast block''s slowest mode is 3.408 rad/s and the slow model''s fastest 7.34 rad/s (ratio 0.464, need >= min_gap = 1.5); choose T (the slow states) again'
   err_k0: 'error: K0 does not stabilize the slow model (As, Bs) (max Re eig of the closed loop ~0); Kleinman''s iteration needs a stabilizing initial gain (1 eigenvalue(s) on the imaginary axis (0): undamped or integrating modes)'
   err_rank: 'error: rank condition fails: [I_sym, I_yu] has numerical rank 20 of the 26 needed (200 intervals, 2 s of data); here the band ends at 3.344 rad/s (set by the plant''s modes), so 26 unknowns need about 61.1 s of learning data: --samples 6106 at --interval 0.01'
   err_undamped: 'error: kundur_undamped.json: the fast block of the split given by T is not Hurwitz (4 eigenvalue(s) on the imaginary axis (+-7.197j, +-7.396j): undamped or integrating modes): Assumption 2 fails for these slow states; damp the fast modes or choose T again'
@@ -340,8 +340,9 @@ real_plant:
   fastband_unc: 1.1 % (block jackknife over 8 blocks)
   fastband_warning: 'warning: the exploration band reaches 7 rad/s, above 3.599 rad/s, half the fast bandwidth 7.197 rad/s: there the slow state no longer follows the slow model, so the learned gain is biased and may not stabilize the plant (docs/theory/algorithm-1.md#exploration-band); keep the band below the fast modes (the default does)'
   high_gap: '0.0346'
+  high_k0_warning: 'warning: K0 makes the slow closed loop faster than the fast modes (its fastest mode 33.14 rad/s, the fast modes from 7.197 rad/s): the slow state then excites the fast modes and the data follow the slow model less well; use a gentler K0 (a slow loop below the fast modes)'
   high_w: 33 rad/s
-  high_warning: 'warning: the data pin the learned gain only to 4.2 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)'
+  high_warning: 'warning: the data pin the learned gain only to 4.2 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (n_intervals, --samples), move the band toward the slow modes (band, --band) or drop more of the start (discard, --discard)'
   json_K_rel: '0.005706'
   json_K_rel_max: '0.003545'
   json_band_designed: '[0.3344, 3.344]'
@@ -350,7 +351,7 @@ real_plant:
   json_n_per_input: '4'
   json_rule_band: top = min(fast / 20, 10 w_slow), raised to min(w_slow, fast / 2) when below w_slow / 2; bottom = top / 10; with the fast modes' smallest modulus fast = 7.197 rad/s and the slow model's largest w_slow = 3.344 rad/s
   json_rule_discard: 10 / (slowest decay of the fast modes, min |Re eig(A22)| / eps = 0.25 1/s) = 40 s
-  json_rule_record: learning window >= 2.5 pi unknowns / top of the band, and at least 2000 intervals
+  json_rule_record: 'learning window >= 2.5 pi unknowns / top of the band, and at least 2000 intervals: 6106 intervals of 0.01 s = 61.06 s for 26 unknowns and a band top of 3.344 rad/s'
   learn_J: 4.66617 / 4.66127 (expected over x0 ~ N(0, I) in the model file's coordinates x)
   learn_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
   learn_gap: '0.00677'
@@ -362,7 +363,7 @@ real_plant:
   low_gap: '0.0756'
   low_rank: 26 / 26 (condition 3.04e+04)
   low_unc: 10 % (block jackknife over 8 blocks)  <- see warning
-  low_warning: 'warning: the data pin the learned gain only to 10 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (--samples), move the band toward the slow modes (--band) or drop more of the start (--discard)'
+  low_warning: 'warning: the data pin the learned gain only to 10 % (block jackknife over 8 blocks; above 3 %; most sensitive to block 6 of 8): lengthen the record (n_intervals, --samples), move the band toward the slow modes (band, --band) or drop more of the start (discard, --discard)'
   rec_data: 6106 intervals of 0.01 s = 61.06 s (discarded first 40 s)
   rec_unc: 0.57 % (block jackknife over 8 blocks)
   ref_J_kbar: '4.66127'
@@ -372,7 +373,7 @@ real_plant:
   ref_fast: -0.25-7.1929j, -0.25+7.1929j, -0.25-7.3914j, -0.25+7.3914j
   ref_plant: kundur-two-area (examples/plants/kundur_two_area.json); r = 4 slow, 4 fast, m = 4
   ref_slow: -0.5, -0.25-3.3351j, -0.25+3.3351j, ~0
-  sim_wrote: 'wrote 101061 samples (101.06 s, learn with --discard 40; y: 4, x: 8, u: 4 columns) to data.npz'
+  sim_wrote: 'wrote 101061 samples (101.06 s, learn with --discard 40 --interval 0.01; y: 4, x: 8, u: 4 columns) to data.npz'
   three_ref_eps: '0.556627'
   three_warning: 'warning: eps = 0.557 (the slow model''s fastest mode over the fast block''s slowest): the time scales are weakly separated (eps >= 0.5), so the reduced design has no O(eps) guarantee; check the learned gain on the full plant (sptoolbox certify) and its uncertainty'
   unknowns: '26'
