@@ -117,7 +117,7 @@ def _explore(spec: LearnerSpec, plant: Any, settings: LearningSettings,
     exploration = design_quiet_exploration(setup.n_explore, band, unknowns, settings)
     discard = discard_window(settings, setup.default_discard)
     window = settings.n_intervals * settings.interval
-    if settings.discard is None and discard > 5 * window:
+    if settings.discard is None and setup.lightly_damped and discard > 5 * window:
         warn(f"the default discard, {discard:.4g} s (ten time constants of the slowest-decaying fast mode), is "
              f"{discard / window:.0f} times the {window:.4g} s learning window: a fast mode this lightly damped makes "
              "the experiment long; a shorter discard (discard / --discard) may do as well, as its uncertainty will "

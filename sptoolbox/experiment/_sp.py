@@ -253,7 +253,8 @@ def _prepare(learner: LearnerKind) -> Any:
         return Setup(dims=(dim, s.n_inputs), n_explore=s.n_inputs, K0=behaviour,
                      default_discard=boundary_layer(s.fast_decay_rate), parts={"weights": weights, "Tcal": Tcal},
                      record_rule=default_record, notes=default_notes(s),
-                     band_limit=0.5 * s.fast_bandwidth if learner == "slow" else None)
+                     band_limit=0.5 * s.fast_bandwidth if learner == "slow" else None,
+                     lightly_damped=s.fast_decay_rate < 0.2 * s.fast_bandwidth)
 
     return prepare
 

@@ -38,6 +38,9 @@ class Setup:
     band_limit : float, optional
         Highest band top (rad/s) the learner's data stay consistent with (a reduced learner: half the fast
         bandwidth); a band above it is warned about.
+    lightly_damped : bool
+        The slowest fast decay is far below the fast modes' modulus (an SP plant's ``fast_decay_rate`` under a
+        fifth of its ``fast_bandwidth``): a default discard much longer than the record is then worth a word.
     """
 
     dims: tuple[int, int]
@@ -48,6 +51,7 @@ class Setup:
     record_rule: Callable[[tuple[float, float], int, float], int] | None = None
     notes: dict[str, str] = field(default_factory=dict)
     band_limit: float | None = None
+    lightly_damped: bool = False
 
 
 @dataclass(frozen=True)
