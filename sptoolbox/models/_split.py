@@ -66,8 +66,10 @@ def slow_mode_mismatch(lam_slow_model: np.ndarray, lam_plant: np.ndarray) -> flo
     return float(np.max(np.min(np.abs(lam_slow_model[:, None] - slowest[None, :]), axis=1))) / scale
 
 
-def _given_split_rates(Ah: np.ndarray, r: int, *, min_gap: float) -> tuple[float, float]:
+def _given_split_rates(Ah: np.ndarray, r: int, lam: np.ndarray, *, min_gap: float) -> tuple[float, float]:
     """``(w_slow, w_fast)`` of a given split: the slow model's largest and the fast block's smallest modulus.
+
+    ``lam`` are the plant's eigenvalues (those of ``A``, the same as ``Ah``'s), already computed by the caller.
 
     Raises
     ------
@@ -92,11 +94,11 @@ def _given_split_rates(Ah: np.ndarray, r: int, *, min_gap: float) -> tuple[float
             f"{w_fast / w_slow:.3g}, need >= min_gap = {min_gap:g}); choose T (the slow states) again"
             + ("" if inverted else ", or set min_gap lower (model file key, or --min-gap) to accept a weaker split")
         )
-    mismatch = slow_mode_mismatch(lam_slow, np.linalg.eigvals(Ah))
+    mismatch = slow_mode_mismatch(lam_slow, lam)
     if mismatch > SLOW_MODE_MISMATCH:
         warn(
             f"the slow model of this T misplaces the plant's slow modes by {100 * mismatch:.0f} % (its modes "
-            f"{_moduli(lam_slow)} rad/s in modulus, the plant's {r} slowest {_moduli(np.linalg.eigvals(Ah), r)}): T "
+            f"{_moduli(lam_slow)} rad/s in modulus, the plant's {r} slowest {_moduli(lam, r)}): T "
             "does not follow the slow subspace, so Kbar and the learned gain are those of a poor slow model; choose "
             "T as aggregates of the coherent groups (e.g. inertia-weighted averages of each area)",
             WeakSeparationWarning)
@@ -184,7 +186,7 @@ def split_coordinates(
     if T is not None:
         # A given T is checked like a searched split: the block it calls fast must be faster than the slow model
         # it leaves, by min_gap; eps is their ratio, not that of two eigenvalues of A that T may not separate.
-        lo, hi = _given_split_rates(Ah, r, min_gap=min_gap)
+        lo, hi = _given_split_rates(Ah, r, lam, min_gap=min_gap)
         gap = np.inf if lo == 0 else hi / lo
     eps_estimate = float(lo / hi) if hi > 0 else np.inf
     if eps is None:
