@@ -135,6 +135,9 @@ class Plant:
         One name per input, if the file gave them.
     slow_names : tuple of str or None
         One name per slow state ``y = T x`` (``kind = "lti"`` with ``T`` only), if the file gave them.
+    areas : tuple of Area or None
+        ``kind = "lti"`` with ``T`` only: the file's areas (name, machines, slow-state rows, input columns; see
+        :mod:`sptoolbox.models._areas_file`), which the decentralized design learns one gain block for.
     """
 
     system: SingularlyPerturbedSystem
@@ -148,6 +151,7 @@ class Plant:
     state_names: tuple[str, ...] | None = None
     input_names: tuple[str, ...] | None = None
     slow_names: tuple[str, ...] | None = None
+    areas: tuple[Any, ...] | None = None
 
     @property
     def names(self) -> dict[str, list[str]]:

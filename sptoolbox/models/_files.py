@@ -27,6 +27,7 @@ import numpy as np
 
 from .._core._io import write_atomic
 from ..errors import ModelError, ModelFileError, SptoolboxError
+from ._areas_file import check_areas
 from ._checks import as_matrix, check_model_table, check_names
 from ._decompose import decompose
 from ._design import Design, Plant
@@ -41,7 +42,7 @@ _COMMON = {"kind", "name", "description", "design", "C"}
 _NAMES = {"state_names", "input_names"}
 _OPTIONAL = {
     "singularly_perturbed": set(_NAMES),
-    "lti": {"n_slow", "T", "G", "eps", "min_gap", "slow_names"} | _NAMES,
+    "lti": {"n_slow", "T", "G", "eps", "min_gap", "slow_names", "areas"} | _NAMES,
 }
 
 # Paper Section 7.1 (plant of Chow & Kokotovic 1976); Section 7.3 adds C.
@@ -170,7 +171,17 @@ def parse_model(
         description=data.get("description", ""),
         raw=dict(data),
         **_names(data, system, source),
+        **_area_table(data, system, source),
     )
+
+
+def _area_table(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str) -> dict[str, Any]:
+    """The optional ``areas`` of an LTI file (it needs ``T``: the areas' slow states are rows of T)."""
+    if "areas" not in data:
+        return {}
+    if "T" not in data:
+        raise ModelFileError(f"{source}: areas needs T: each area's slow states are rows of T")
+    return {"areas": check_areas(data["areas"], n_slow=system.n_slow, n_inputs=system.n_inputs, source=source)}
 
 
 def _names(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str) -> dict[str, Any]:
@@ -328,9 +339,12 @@ def dumps_toml(data: dict[str, Any]) -> str:
     """Serialize a model dictionary (scalars, strings, nested lists, one level of tables) as TOML."""
     lines = []
     tables = []
+    arrays = []
     for key, value in data.items():
         if isinstance(value, dict):
             tables.append((key, value))
+        elif isinstance(value, list | tuple) and value and all(isinstance(v, dict) for v in value):
+            arrays.append((key, value))
         else:
             lines.append(f"{key} = {_toml_value(value)}")
     for key, table in tables:
@@ -338,6 +352,12 @@ def dumps_toml(data: dict[str, Any]) -> str:
         lines.append(f"[{key}]")
         for k, v in table.items():
             lines.append(f"{k} = {_toml_value(v)}")
+    for key, rows in arrays:  # arrays of tables ([[key]]), e.g. the areas of a power-system import
+        for row in rows:
+            lines.append("")
+            lines.append(f"[[{key}]]")
+            for k, v in row.items():
+                lines.append(f"{k} = {_toml_value(v)}")
     return "\n".join(lines) + "\n"
 
 

@@ -1,0 +1,318 @@
+"""A grid plant on its coherent areas: the model file that every command reads (docs/power.md#model-file).
+
+State ``x`` as the linearization gives it; slow state ``y = T x`` the areas' centre-of-inertia angles and speeds
+(area-major); one input per area, back-projected to the area's machines in proportion to their inertia
+(``B = B_machines P``); design ``Q = I``, ``R = I`` and a decentralized stabilizing ``K0``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._core._checks import is_hurwitz, unstable_modes
+from ..errors import AssumptionError, ModelError
+from ._areas import PowerAreas, back_projection, coherent_areas, coi_map, coi_names
+from ._swing import SwingNetwork
+
+__all__ = ["PowerPlant", "area_plant", "from_andes", "initial_area_gain"]
+
+#: Scales tried for the decentralized initial gain (module docstring of :func:`initial_area_gain`), in order.
+K0_SCALES = (1.0, 0.3, 3.0, 0.1, 10.0, 0.03, 30.0)
+
+
+@dataclass(frozen=True, eq=False)
+class PowerPlant:
+    """A linearized grid on its coherent areas, ready to be written as a ``kind = "lti"`` model file.
+
+    Attributes
+    ----------
+    name, description : str
+    A : ndarray of shape (N, N)
+    B : ndarray of shape (N, r)
+        One input per area: ``machine_B @ P``.
+    T : ndarray of shape (2 r, N)
+        Area-major centre-of-inertia angle and speed rows.
+    K0 : ndarray of shape (r, 2 r)
+        Decentralized stabilizing initial gain on ``y``.
+    Q, R : ndarray
+        ``I`` (2r x 2r) and ``I`` (r x r).
+    areas : PowerAreas or None
+        The coherency result (``None`` when the areas were given).
+    area_machines : tuple of tuples of int
+    machine_names : tuple of str
+    M : ndarray of shape (n,)
+        Inertias.
+    machine_B : ndarray of shape (N, n_u)
+        Per-machine inputs, machine ``input_machines[k]`` in column ``k``.
+    input_machines : tuple of int
+    P : ndarray of shape (n_u, r)
+        Back-projection of the area inputs onto the machine inputs.
+    state_names, slow_names, input_names : tuple of str
+    network : SwingNetwork
+        The swing structure read from ``A`` (``K``, ``D``, ``omega_s``).
+    min_gap : float or None
+        Written to the file when set.
+    """
+
+    name: str
+    description: str
+    A: np.ndarray
+    B: np.ndarray
+    T: np.ndarray
+    K0: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    areas: PowerAreas | None
+    area_machines: tuple[tuple[int, ...], ...]
+    machine_names: tuple[str, ...]
+    M: np.ndarray
+    machine_B: np.ndarray
+    input_machines: tuple[int, ...]
+    P: np.ndarray
+    state_names: tuple[str, ...]
+    slow_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    network: SwingNetwork
+    min_gap: float | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_areas(self) -> int:
+        """Number of areas r."""
+        return len(self.area_machines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The model-file form (``kind = "lti"``; see docs/models.md#areas for ``areas``)."""
+        out: dict[str, Any] = {
+            "kind": "lti",
+            "name": self.name,
+            "description": self.description,
+            "state_names": list(self.state_names),
+            "input_names": list(self.input_names),
+            "slow_names": list(self.slow_names),
+            "A": self.A.tolist(),
+            "B": self.B.tolist(),
+            "T": self.T.tolist(),
+        }
+        if self.min_gap is not None:
+            out["min_gap"] = float(self.min_gap)
+        out["design"] = {"Q": self.Q.tolist(), "R": self.R.tolist(), "K0": self.K0.tolist()}
+        out["areas"] = [
+            {"name": f"area{a + 1}", "machines": [self.machine_names[i] for i in members],
+             "slow": [2 * a, 2 * a + 1], "inputs": [a]}
+            for a, members in enumerate(self.area_machines)
+        ]
+        return out
+
+    def closed_loop(self, K: Any) -> np.ndarray:
+        """``A - B K T`` for a gain ``K`` of shape (r, 2 r) on the area coordinates."""
+        return self.A - self.B @ np.asarray(K, dtype=float) @ self.T
+
+
+def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.ndarray, omega_s: float) -> np.ndarray:
+    """A decentralized initial gain on the areas' centre-of-inertia coordinates that stabilizes ``A - B K0 T``.
+
+    Each area feeds back its own angle and speed, ``u_a = -(k_d delta_a + k_w omega_a)`` with ``k_w = s M_a``
+    and ``k_d = 0.1 s M_a / omega_s`` (for a power injection: the area's centre of inertia then decays at
+    ``s / 2`` and its angle returns at about ``0.3 sqrt(s)`` rad/s). No LQR: learning should not start at the
+    answer. The scales ``s`` of :data:`K0_SCALES` are tried in order.
+
+    Raises
+    ------
+    AssumptionError
+        None of them stabilizes the plant: its unstable modes are named (not reachable from the areas' inputs
+        through their centres of inertia, e.g. an unstable exciter mode).
+    """
+    r = M_area.size
+    base = np.zeros((r, 2 * r))
+    for a in range(r):
+        base[a, 2 * a] = 0.1 * M_area[a] / omega_s
+        base[a, 2 * a + 1] = M_area[a]
+    for s in K0_SCALES:
+        K0 = s * base
+        if is_hurwitz(A - B @ K0 @ T):
+            return K0
+    lam = np.linalg.eigvals(A - B @ base @ T)
+    raise AssumptionError(
+        f"no decentralized centre-of-inertia feedback of the areas stabilizes this plant (scales {K0_SCALES} of "
+        f"u_a = -M_a (0.1 delta_a / omega_s + omega_a) tried; at scale 1 the closed loop has {unstable_modes(lam)}): "
+        "the unstable modes are not reached through the areas' centres of inertia; try other inputs "
+        "(--inputs exciter or governor), the classical machines, or give a stabilizing K0 yourself"
+    )
+
+
+def area_plant(
+    A: Any,
+    machine_B: Any,
+    network: SwingNetwork,
+    areas: PowerAreas | Sequence[Sequence[int]],
+    *,
+    delta_index: Sequence[int],
+    omega_index: Sequence[int],
+    input_machines: Sequence[int] | None = None,
+    state_names: Sequence[str] | None = None,
+    name: str = "grid",
+    description: str = "",
+    min_gap: float | None = None,
+    info: dict[str, Any] | None = None,
+) -> PowerPlant:
+    """Put a linearized grid on given areas: ``T`` (centres of inertia), area inputs, ``Q``, ``R``, ``K0``.
+
+    Parameters
+    ----------
+    A : array_like of shape (N, N)
+    machine_B : array_like of shape (N, n_u)
+        Per-machine inputs.
+    network : SwingNetwork
+        Inertias and names of the machines (``network.M``, ``network.names``).
+    areas : PowerAreas or sequence of sequences of int
+        Machine indices per area.
+    delta_index, omega_index : sequence of int
+        Positions of the machines' angles and speeds in the state.
+    input_machines : sequence of int, optional
+        The machine of each column of ``machine_B`` (default: column ``i`` is machine ``i``).
+    state_names : sequence of str, optional
+    name, description : str
+    min_gap : float, optional
+        Written to the model file (the split check's smallest accepted ratio).
+    info : dict, optional
+        Kept on the result (where the plant came from).
+
+    Returns
+    -------
+    PowerPlant
+
+    Raises
+    ------
+    ModelError
+        An area has no machine with an input.
+    AssumptionError
+        No decentralized initial gain stabilizes the plant (:func:`initial_area_gain`).
+    """
+    A = np.asarray(A, dtype=float)
+    Bm = np.asarray(machine_B, dtype=float)
+    groups = areas.areas if isinstance(areas, PowerAreas) else tuple(tuple(int(i) for i in g) for g in areas)
+    M = network.M
+    n_states = A.shape[0]
+    T = coi_map(M, groups, delta_index=delta_index, omega_index=omega_index, n_states=n_states)
+    inputs = tuple(range(Bm.shape[1])) if input_machines is None else tuple(int(i) for i in input_machines)
+    if len(inputs) != Bm.shape[1]:
+        raise ModelError(f"input_machines needs one machine per column of machine_B, {Bm.shape[1]}")
+    # Back-projection over the machines that have an input, by inertia within the area.
+    P = np.zeros((len(inputs), len(groups)))
+    for a, members in enumerate(groups):
+        cols = [k for k, i in enumerate(inputs) if i in members]
+        if not cols:
+            raise ModelError(
+                f"area {a + 1} ({', '.join(network.names[i] for i in members)}) has no machine with an input: its "
+                "coordinator could not act; choose other inputs or areas"
+            )
+        P[cols, a] = back_projection(M[[inputs[k] for k in cols]], [list(range(len(cols)))])[:, 0]
+    B = Bm @ P
+    M_area = np.array([M[list(g)].sum() for g in groups])
+    K0 = initial_area_gain(A, B, T, M_area, network.omega_s)
+    r = len(groups)
+    names = tuple(state_names) if state_names is not None else tuple(f"x{i + 1}" for i in range(n_states))
+    return PowerPlant(
+        name=name, description=description, A=A, B=B, T=T, K0=K0, Q=np.eye(2 * r), R=np.eye(r),
+        areas=areas if isinstance(areas, PowerAreas) else None, area_machines=groups,
+        machine_names=network.names, M=M, machine_B=Bm, input_machines=inputs, P=P,
+        state_names=names, slow_names=coi_names(r), input_names=tuple(f"u area{a + 1}" for a in range(r)),
+        network=network, min_gap=min_gap, info=dict(info or {}),
+    )
+
+
+def _given_areas(areas: Sequence[Sequence[Any]], names: tuple[str, ...]) -> tuple[tuple[int, ...], ...]:
+    where = {g: i for i, g in enumerate(names)}
+    out = []
+    for group in areas:
+        idx = []
+        for g in group:
+            if isinstance(g, str):
+                if g not in where:
+                    raise ModelError(f"unknown machine {g!r} in the areas; the machines are {', '.join(names)}")
+                idx.append(where[g])
+            elif isinstance(g, int | np.integer) and 0 <= int(g) < len(names):
+                idx.append(int(g))
+            else:
+                raise ModelError(f"{g!r} in the areas is neither a machine name nor an index below {len(names)}")
+        out.append(tuple(sorted(idx)))
+    return tuple(out)
+
+
+def from_andes(
+    case: str,
+    *,
+    areas: int | Sequence[Sequence[Any]] | None = None,
+    inputs: str = "power",
+    machines: str = "classical",
+    damping: float | None = 0.5,
+    method: str = "chow",
+    addfile: str | None = None,
+    min_gap: float | None = None,
+) -> PowerPlant:
+    """Load an ANDES case, linearize it and put it on its coherent areas.
+
+    Parameters
+    ----------
+    case : str
+        ``kundur``, ``ieee14``, ``ieee39``, ``npcc`` (:data:`~sptoolbox.power.ANDES_CASES`) or an ANDES case file.
+    areas : int or sequence of sequences, optional
+        The number of areas (found by slow coherency), or the areas themselves (machine names or indices).
+        Default: the number at the largest gap of the spectrum of ``M^-1 K``.
+    inputs : {"power", "governor", "exciter"}
+        Where each machine's input enters (governor and exciter need ``machines="full"``).
+    machines : {"classical", "full"}
+        ANDES's classical machine model for every machine (no controllers), or the case's own models.
+    damping : float or None
+        Classical machines: ``D_i = damping * M_i`` (1/s); ``None`` keeps the case's ``D``.
+    method : {"chow", "kmeans"}
+        Coherency method.
+    addfile : str, optional
+        The ``.dyr`` file of a ``.raw`` case.
+    min_gap : float, optional
+        Written to the model file.
+
+    Returns
+    -------
+    PowerPlant
+        ``plant.to_dict()`` is the model file; ``plant.areas`` the coherency result.
+
+    Raises
+    ------
+    PowerExtraMissing
+        ANDES is not installed (``pip install 'sptoolbox[power]'``).
+    ModelError, AssumptionError
+        Unknown case, unreadable file, non-converging power flow, unknown inputs, too many areas, no stabilizing
+        initial gain.
+    """
+    from ._andes import linearize_andes
+
+    lin = linearize_andes(case, inputs=inputs, machines=machines, damping=damping, addfile=addfile)
+    net = SwingNetwork.from_state_matrix(lin.A, lin.M, delta_index=lin.delta_index, omega_index=lin.omega_index,
+                                         names=lin.machine_names)
+    n = net.n_machines
+    if isinstance(areas, int | np.integer) and not isinstance(areas, bool) and areas > n:
+        raise ModelError(f"{areas} areas asked for, but case {case!r} has only {n} machines")
+    if areas is None or (isinstance(areas, int | np.integer) and not isinstance(areas, bool)):
+        found: PowerAreas | tuple[tuple[int, ...], ...] = coherent_areas(net, areas, method=method)
+    else:
+        found = _given_areas(areas, net.names)
+    groups = found.areas if isinstance(found, PowerAreas) else found
+    damping_note = (f"D = {damping:g} M" if machines == "classical" and damping is not None else "the case's D")
+    description = (
+        f"ANDES case {case}, {machines} machines ({damping_note}), {inputs} inputs back-projected by inertia; "
+        f"{len(groups)} coherent areas: " + "; ".join("{" + ", ".join(net.names[i] for i in g) + "}" for g in groups)
+    )
+    return area_plant(
+        lin.A, lin.machine_B, net, found, delta_index=lin.delta_index, omega_index=lin.omega_index,
+        input_machines=lin.input_machines, state_names=lin.state_names, name=Path(case).stem if ("/" in case or "." in case) else case,
+        description=description, min_gap=min_gap,
+        info={"case": case, "machines": machines, "inputs": inputs, "damping": damping,
+              "pflow_iterations": lin.pflow_iterations, "method": method},
+    )
