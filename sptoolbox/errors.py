@@ -4,7 +4,8 @@ Every exception subclasses both :class:`SptoolboxError` and a builtin
 (``ValueError`` for bad input, ``RuntimeError`` for a computation that failed),
 so callers can catch either. The CLI maps ``ValueError`` subclasses to exit
 status 2 ("bad input") and ``RuntimeError`` subclasses to exit status 1
-("the computation failed"). The warnings (:class:`SptoolboxWarning` and its subclasses) say that a result
+("the computation failed"); :class:`MissingExtraError` (an ``ImportError``: an optional extra is not installed)
+is bad input too. The warnings (:class:`SptoolboxWarning` and its subclasses) say that a result
 was computed but should not be trusted as it stands; the CLI prints each as one ``warning:`` line.
 """
 
@@ -15,6 +16,7 @@ from typing import Any
 __all__ = [
     "SptoolboxError",
     "ModelError",
+    "MissingExtraError",
     "DimensionError",
     "AssumptionError",
     "ModelFileError",
@@ -88,6 +90,10 @@ class ConvergenceError(ComputationError):
     def __init__(self, message: str, history: list[Any] | None = None) -> None:
         super().__init__(message)
         self.history = list(history) if history is not None else []
+
+
+class MissingExtraError(SptoolboxError, ImportError):
+    """An optional extra the call needs is not installed (the message names the ``pip install`` line)."""
 
 
 class SolverError(ComputationError):

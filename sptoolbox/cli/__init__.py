@@ -44,7 +44,7 @@ __all__ = [
 
 # The command modules, in the order their commands are listed by --help. Each adds its subcommands with
 # register(subparsers); none imports anything heavy at module level.
-_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "reproduce")
+_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "reproduce", "import_andes")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -85,7 +85,9 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
     except (SptoolboxError, ValueError, OSError) as exc:
         if args.debug:
             raise
-        is_bad_input = isinstance(exc, ValueError | FileNotFoundError | IsADirectoryError | PermissionError)
+        # A missing optional extra is bad input too: the user can fix it (the message says how).
+        is_bad_input = isinstance(exc, ValueError | FileNotFoundError | IsADirectoryError | PermissionError
+                                  | ImportError)
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return EXIT_BAD_INPUT if is_bad_input else EXIT_FAILED

@@ -8,7 +8,6 @@ from ._andes import ANDES_CASES as ANDES_CASES
 from ._andes import INPUT_KINDS as INPUT_KINDS
 from ._andes import MACHINE_MODELS as MACHINE_MODELS
 from ._andes import AndesLinearization as AndesLinearization
-from ._andes import PowerExtraMissing as PowerExtraMissing
 from ._andes import linearize_andes as linearize_andes
 from ._areas import PowerAreas as PowerAreas
 from ._areas import back_projection as back_projection
@@ -26,7 +25,6 @@ __all__ = [
     "MACHINE_MODELS",
     "AndesLinearization",
     "PowerAreas",
-    "PowerExtraMissing",
     "PowerPlant",
     "SwingNetwork",
     "area_plant",

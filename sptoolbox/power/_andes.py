@@ -13,15 +13,16 @@ import io
 import json
 import os
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import AssumptionError, ModelError, SptoolboxError
+from ..errors import AssumptionError, MissingExtraError, ModelError
 
-__all__ = ["ANDES_CASES", "INPUT_KINDS", "MACHINE_MODELS", "AndesLinearization", "PowerExtraMissing",
+__all__ = ["ANDES_CASES", "INPUT_KINDS", "MACHINE_MODELS", "AndesLinearization",
            "linearize_andes"]
 
 #: Case names and the ANDES stock files they load (a case file path works too).
@@ -42,15 +43,13 @@ _STATIC_GROUPS = {"ACNode", "ACLine", "ACShort", "StaticLoad", "StaticGen", "Sta
 _INPUT_GROUP = {"governor": ("TurbineGov", "paux"), "exciter": ("Exciter", "vref")}
 
 
-class PowerExtraMissing(SptoolboxError, ImportError):
-    """The optional ``power`` extra (ANDES) is not installed."""
 
 
 def _andes() -> Any:
     try:
         import andes
     except ImportError:
-        raise PowerExtraMissing(
+        raise MissingExtraError(
             "ANDES is not installed: the power-system import needs the optional extra, pip install 'sptoolbox[power]'"
         ) from None
     andes.config_logger(stream_level=50)
@@ -125,7 +124,9 @@ def _load(andes: Any, main: str, add: str | None, case: str) -> Any:
         kwargs["addfile"] = add
     sink = io.StringIO()
     try:
-        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        # ANDES prints to the terminal and raises pandas' deprecation warnings of its own: none is the user's.
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             ss = andes.load(main, **kwargs)
     except Exception as exc:  # ANDES raises many kinds for a bad file
         raise ModelError(f"ANDES could not read case {case!r}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
@@ -225,7 +226,7 @@ def linearize_andes(
 
     Raises
     ------
-    PowerExtraMissing
+    MissingExtraError
         ANDES is not installed.
     ModelError
         Unknown case, unreadable file, unknown input kind, inputs the case does not have.

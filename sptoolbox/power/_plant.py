@@ -19,7 +19,7 @@ from ..errors import AssumptionError, ModelError
 from ._areas import PowerAreas, back_projection, coherent_areas, coi_map, coi_names
 from ._swing import SwingNetwork
 
-__all__ = ["PowerPlant", "area_plant", "from_andes", "initial_area_gain"]
+__all__ = ["PowerPlant", "area_plant", "from_andes", "initial_area_gain", "slow_model_blockers"]
 
 #: Scales tried for the decentralized initial gain (module docstring of :func:`initial_area_gain`), in order.
 K0_SCALES = (1.0, 0.3, 3.0, 0.1, 10.0, 0.03, 30.0)
@@ -109,9 +109,70 @@ class PowerPlant:
         ]
         return out
 
+    def model(self, *, source: str | None = None) -> Any:
+        """The model file read back as every command reads it (:func:`sptoolbox.models.parse_model`).
+
+        Raises
+        ------
+        ModelFileError
+            The centre-of-inertia states are not the slow states of ``A`` (the split check); when other states
+            (controllers, fluxes) have modes as slow as the areas' swing, the message names them
+            (:func:`slow_model_blockers`).
+        """
+        from ..models import parse_model
+
+        try:
+            return parse_model(self.to_dict(), source=source or self.name)
+        except ModelError as exc:  # the file reader reports a failed split as a ModelFileError
+            blockers = slow_model_blockers(self) if "split given by T" in str(exc) else ""
+            if not blockers:
+                raise
+            raise type(exc)(f"{exc}; {blockers}") from None
+
     def closed_loop(self, K: Any) -> np.ndarray:
         """``A - B K T`` for a gain ``K`` of shape (r, 2 r) on the area coordinates."""
         return self.A - self.B @ np.asarray(K, dtype=float) @ self.T
+
+
+def slow_model_blockers(plant: PowerPlant, top: int = 4) -> str:
+    """Which non-swing states own the modes slower than the slowest swing oscillation (empty if none).
+
+    The centre-of-inertia model's fastest mode (the inter-area swing) sets the scale; modes of ``A`` slower than
+    it whose participation is mostly outside the machines' angles and speeds (governors, exciters, fluxes) keep
+    centre-of-inertia states from being the slow states of the model.
+    """
+    import scipy.linalg as sla
+
+    lam, W = np.linalg.eig(plant.A)
+    try:
+        part = np.abs(W * np.linalg.inv(W).T)
+        Tcal = np.vstack([plant.T, sla.null_space(plant.T).T])
+        Ah = Tcal @ plant.A @ np.linalg.inv(Tcal)
+        r = plant.T.shape[0]
+        As = Ah[:r, :r] - Ah[:r, r:] @ np.linalg.solve(Ah[r:, r:], Ah[r:, :r])
+    except np.linalg.LinAlgError:
+        return ""
+    part = part / np.maximum(part.sum(axis=0, keepdims=True), 1e-300)
+    swing = np.zeros(plant.A.shape[0], dtype=bool)
+    swing[np.flatnonzero(np.abs(plant.T).sum(axis=0))] = True
+    on_swing = part[swing].sum(axis=0)
+    # The centre-of-inertia model's fastest mode: the inter-area swing it is meant to hold.
+    w = float(np.max(np.abs(np.linalg.eigvals(As))))
+    slow = (np.abs(lam) < w) & (on_swing < 0.5) & (np.abs(lam) > 1e-9 * max(1.0, w))
+    if not np.any(slow):
+        return ""
+    weight: dict[str, float] = {}
+    for i in np.flatnonzero(~swing):
+        # "LL_x TGOV1 3" -> "TGOV1 LL_x": the model and the variable, over all its devices.
+        parts = plant.state_names[i].split()
+        key = f"{parts[1]} {parts[0]}" if len(parts) >= 2 else plant.state_names[i]
+        weight[key] = weight.get(key, 0.0) + float(part[i, slow].sum())
+    names = [k for k, _ in sorted(weight.items(), key=lambda kv: -kv[1])[:top]]
+    return (f"{int(np.count_nonzero(slow))} modes slower than the areas' swing ({w:.3g} rad/s) "
+            f"belong mostly to other states ({', '.join(names)}): the controllers' and fluxes' own dynamics are "
+            "as slow as the areas' swing, so centre-of-inertia states are not this model's slow states; the "
+            "classical machines (machines='classical', --machines classical) give the swing model slow coherency "
+            "is defined on")
 
 
 def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.ndarray, omega_s: float) -> np.ndarray:
@@ -285,7 +346,7 @@ def from_andes(
 
     Raises
     ------
-    PowerExtraMissing
+    MissingExtraError
         ANDES is not installed (``pip install 'sptoolbox[power]'``).
     ModelError, AssumptionError
         Unknown case, unreadable file, non-converging power flow, unknown inputs, too many areas, no stabilizing
