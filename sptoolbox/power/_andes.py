@@ -270,7 +270,7 @@ def linearize_andes(
     state_names = tuple(str(s) for s in ss.EIG.x_name)
     position = {name: i for i, name in enumerate(state_names)}
     names, M, D, d_idx, w_idx, syn_ids = [], [], [], [], [], []
-    for mname, model in _machine_models(ss):
+    for _, model in _machine_models(ss):
         for i in range(model.n):
             # ANDES's own name of the state at each address (EIG drops states only where it reduces the model).
             dn, wn = ss.dae.x_name[model.delta.a[i]], ss.dae.x_name[model.omega.a[i]]

@@ -215,7 +215,8 @@ def coherent_areas(
     )
     weak = []
     if result.coherency > COHERENCY_LIMIT:
-        weak.append(f"coherency {result.coherency:.3g} > {COHERENCY_LIMIT:g}: the slow modes do not separate these areas")
+        weak.append(f"coherency {result.coherency:.3g} > {COHERENCY_LIMIT:g}: the slow modes do not separate these "
+                    "areas")
     if eps_spectral > EPS_SPECTRAL_LIMIT:
         weak.append(f"eps_spectral {eps_spectral:.3g} > {EPS_SPECTRAL_LIMIT:g}: the {r} slowest swing modes are not "
                     "well separated from the next")
