@@ -372,7 +372,8 @@ def from_andes(
     )
     return area_plant(
         lin.A, lin.machine_B, net, found, delta_index=lin.delta_index, omega_index=lin.omega_index,
-        input_machines=lin.input_machines, state_names=lin.state_names, name=Path(case).stem if ("/" in case or "." in case) else case,
+        input_machines=lin.input_machines, state_names=lin.state_names,
+        name=Path(case).stem if ("/" in case or "." in case) else case,
         description=description, min_gap=min_gap,
         info={"case": case, "machines": machines, "inputs": inputs, "damping": damping,
               "pflow_iterations": lin.pflow_iterations, "method": method},
