@@ -2,7 +2,8 @@
 
 State ``x`` as the linearization gives it; slow state ``y = T x`` the areas' centre-of-inertia angles and speeds
 (area-major); one input per area, back-projected to the area's machines in proportion to their inertia
-(``B = B_machines P``); design ``Q = I``, ``R = I`` and a decentralized stabilizing ``K0``.
+(``B = B_machines P``); design ``Q = I (x) diag(1, omega_s^2)`` (angles in rad, speeds in rad/s), ``R = I`` and a
+decentralized stabilizing ``K0``.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ class PowerPlant:
     K0 : ndarray of shape (r, 2 r)
         Decentralized stabilizing initial gain on ``y``.
     Q, R : ndarray
-        ``I`` (2r x 2r) and ``I`` (r x r).
+        ``Q = I_r (x) diag(1, omega_s^2)`` (2r x 2r): each area's angle and its rate ``omega_s omega`` (rad/s)
+        weighted alike; ``R = I`` (r x r, per unit power on the system base).
     areas : PowerAreas or None
         The coherency result (``None`` when the areas were given).
     area_machines : tuple of tuples of int
@@ -55,6 +57,8 @@ class PowerPlant:
     state_names, slow_names, input_names : tuple of str
     network : SwingNetwork
         The swing structure read from ``A`` (``K``, ``D``, ``omega_s``).
+    delta_index, omega_index : ndarray of int, shape (n,)
+        Positions of the machines' angles and speeds in the state.
     min_gap : float or None
         Written to the file when set.
     """
@@ -78,6 +82,8 @@ class PowerPlant:
     slow_names: tuple[str, ...]
     input_names: tuple[str, ...]
     network: SwingNetwork
+    delta_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    omega_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     min_gap: float | None = None
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -132,6 +138,24 @@ class PowerPlant:
     def closed_loop(self, K: Any) -> np.ndarray:
         """``A - B K T`` for a gain ``K`` of shape (r, 2 r) on the area coordinates."""
         return self.A - self.B @ np.asarray(K, dtype=float) @ self.T
+
+    def inter_area_mode(self, K: Any = None) -> complex:
+        """The inter-area mode of the open loop (``K`` None) or of ``A - B K T``: upper half-plane eigenvalue.
+
+        The oscillatory mode whose areas' angles swing most against each other: the largest
+        ``||y_d - mean(y_d)|| / ||v||`` over eigenvectors ``v``, ``y_d`` the centre-of-inertia angle rows of
+        ``T v`` and the mean weighted by the areas' inertias (the common motion of all areas is not inter-area).
+        """
+        A = self.A if K is None else self.closed_loop(K)
+        lam, V = np.linalg.eig(A)
+        M_area = np.array([self.M[list(g)].sum() for g in self.area_machines])
+        ang = (self.T @ V)[0::2]
+        common = (M_area @ ang) / M_area.sum()
+        score = np.linalg.norm(ang - common[None, :], axis=0) / np.linalg.norm(V, axis=0)
+        score[lam.imag <= 1e-9 * max(1.0, float(np.abs(lam).max()))] = -1.0
+        if score.max() < 0:
+            raise ModelError("the plant has no oscillatory mode: no inter-area mode to report")
+        return complex(lam[int(np.argmax(score))])
 
 
 def slow_model_blockers(plant: PowerPlant, top: int = 4) -> str:
@@ -224,6 +248,10 @@ def area_plant(
 ) -> PowerPlant:
     """Put a linearized grid on given areas: ``T`` (centres of inertia), area inputs, ``Q``, ``R``, ``K0``.
 
+    ``Q = I_r (x) diag(1, omega_s^2)``: per area ``delta_a^2 + (omega_s omega_a)^2``, the angle and its rate in
+    rad/s weighted alike (with speeds in per unit, ``Q = I`` would leave them almost free and the learned gain
+    would barely damp the inter-area mode); ``R = I``.
+
     Parameters
     ----------
     A : array_like of shape (N, N)
@@ -278,13 +306,16 @@ def area_plant(
     M_area = np.array([M[list(g)].sum() for g in groups])
     K0 = initial_area_gain(A, B, T, M_area, network.omega_s)
     r = len(groups)
+    # Speeds weighted in rad/s (omega_s omega is the angle's rate): delta^2 + (delta')^2 per area.
+    Q = np.kron(np.eye(r), np.diag([1.0, network.omega_s**2]))
     names = tuple(state_names) if state_names is not None else tuple(f"x{i + 1}" for i in range(n_states))
     return PowerPlant(
-        name=name, description=description, A=A, B=B, T=T, K0=K0, Q=np.eye(2 * r), R=np.eye(r),
+        name=name, description=description, A=A, B=B, T=T, K0=K0, Q=Q, R=np.eye(r),
         areas=areas if isinstance(areas, PowerAreas) else None, area_machines=groups,
         machine_names=network.names, M=M, machine_B=Bm, input_machines=inputs, P=P,
         state_names=names, slow_names=coi_names(r), input_names=tuple(f"u area{a + 1}" for a in range(r)),
-        network=network, min_gap=min_gap, info=dict(info or {}),
+        network=network, delta_index=np.asarray(delta_index, dtype=int), omega_index=np.asarray(omega_index, dtype=int),
+        min_gap=min_gap, info=dict(info or {}),
     )
 
 
