@@ -62,6 +62,8 @@ def register(sub: Any) -> None:
     p.add_argument("--learner", choices=("slow", "full", "central", "decentral", "output"), default=None,
                    help="slow: the slow state only (Algorithm 1; default for SP plants); full: the full state; "
                    "networks: central (cluster averages, default for networks) or decentral (Algorithm 3); "
+                   "decentral on a plant whose model file has areas (sptoolbox import-andes): one slow learner per "
+                   "area on its own rows of y and its own inputs, K block diagonal; "
                    "output: from q = C x through the neuro-adaptive observer (Algorithm 2; plants with C)")
     p.add_argument("--prior", choices=("informed", "paper"), default="informed",
                    help="observer prior for --learner output (docs/output.md): informed (default; B and the fast "
@@ -130,6 +132,9 @@ _LEARNER_TEXT = {
 }
 
 
+_AREAS_TEXT = "area-wise decentralized design, one slow learner per area of the model file"
+
+
 def _cmd_learn(args: argparse.Namespace) -> int:
     from ..errors import DataError, ModelError
     from ..experiment import learn_from_data, run_learning
@@ -143,14 +148,15 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         args.learner = "central" if is_network else "slow"
     if is_network and args.learner == "slow":
         raise ModelError("a clustered network has learners full, central and decentral; 'slow' is for SP plants")
-    if not is_network and args.learner in ("central", "decentral"):
+    if not is_network and args.learner == "central":
         raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
     if args.learner == "output" and (is_network or args.data):
         raise ModelError("--learner output simulates an SP plant with an output matrix C (e.g. chow-kokotovic-output);"
                          " networks and --data are not supported (see sptoolbox.paper.table_2 for networks)")
-    if args.workers != 1 and args.learner != "decentral":
-        raise ModelError(f"--workers applies to --learner decentral (per-cluster iterations); got --learner "
-                         f"{args.learner}")
+    if args.workers != 1 and not (is_network and args.learner == "decentral"):
+        raise ModelError(f"--workers applies to --learner decentral of a clustered network (per-cluster "
+                         f"iterations); got --learner {args.learner}"
+                         + ("" if is_network or plant is None else f" on {args.system}"))
     if args.certify and is_network:
         raise ModelError("--certify is available for SP plants; for networks the certificate is the eigenvalue check")
     design_plant = _design_plant(args.design, plant) if args.design else plant
@@ -189,8 +195,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
         t0 = time.perf_counter()
         simple = data["certificate"]
-        data["certificate"] = certificate_dict(plant, run.learner.K_, gain="slow" if args.learner == "output"
-                                               else args.learner)
+        # (a decentralized area gain is a slow gain u = -K y whose off-area blocks are zero)
+        data["certificate"] = certificate_dict(plant, run.learner.K_, gain="slow" if args.learner in
+                                               ("output", "decentral") else args.learner)
         # The documented keys of the plain verdict stay, beside the certificate's own (a script reading
         # certificate.max_real_pole must not break when --certify is added).
         for key, value in simple.items():
@@ -199,8 +206,10 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     if args.json:
         print_json(data)
         return EXIT_OK
+    areas = data.get("areas")
+    what = _AREAS_TEXT if areas is not None else _LEARNER_TEXT[args.learner]
     rows = [
-        ("learner", f"{args.learner} ({_LEARNER_TEXT[args.learner]})"),
+        ("learner", f"{args.learner} ({what})"),
         ("system", f"{data['system']} (eps = {data['eps']:g})" if plant else f"recorded data {args.data}"),
         ("data", f"{data['samples']} intervals of {data['interval']:g} s = {data['exploration_time']:g} s "
                  f"(discarded first {data['discard']:.3g} s)"),
@@ -211,7 +220,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     # With names in the model file, the gains are labelled blocks (rows: inputs; columns: the learner's signal).
     # (--data --design without SYSTEM: the design file's names.)
     labels = plant if plant is not None else design_plant
-    named = labels is not None and getattr(labels, "has_names", False) and args.learner in ("slow", "full", "output")
+    named = labels is not None and getattr(labels, "has_names", False) and (
+        args.learner in ("slow", "full", "output") or areas is not None)
     columns = "states" if args.learner == "full" else "slow"
 
     def gain(label: str, K: Any) -> list[tuple[str, str]]:
@@ -220,6 +230,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         return labelled_gain(label, K, labels.names["inputs"], labels.names[columns])
 
     rows += gain("learned K", data["K"])
+    for a in areas or []:
+        rows.append((f"  area {a['name']}", f"K = {fmt_matrix(a['K'])} on y rows {a['slow']}, inputs {a['inputs']}: "
+                     f"{a['iterations']} iterations ({'converged' if a['converged'] else 'NOT converged'})"))
     u = data.get("uncertainty")
     if u is not None:
         flag = "" if not u["failed"] and u["K_rel"] != "inf" and u["K_rel"] <= u["threshold"] else "  <- see warning"
@@ -234,8 +247,16 @@ def _cmd_learn(args: argparse.Namespace) -> int:
              + (f" ({data['J_convention']})" if data.get("J_convention") else "")),
             ("stabilizes the full plant", f"{data['certificate']['stable']} ({data['certificate']['method']})"),
         ]
-        if "structured" in data["reference"] and data["reference"]["structured"]["K_rel"] is not None:
-            rows.append(("gap to best block-diagonal gain", f"{data['reference']['structured']['K_rel']:.3g} "
+        ref = data["reference"]
+        if areas is not None:
+            st = ref["structured"]
+            rows.append(("best block-diagonal gain", f"{fmt_matrix(st['K'])}: J {_fmt(st['J'])}, gap "
+                         f"{st['K_rel']:.3g} (L-BFGS-B on the full-plant cost)" if st["K"] is not None
+                         else f"not found ({st['status']})"))
+            rows.append(("centralized Kbar (not decentral)", f"J {_fmt(ref['centralized']['J_on_full'])} (every input "
+                         "sees every slow state)"))
+        elif "structured" in ref and ref["structured"]["K_rel"] is not None:
+            rows.append(("gap to best block-diagonal gain", f"{ref['structured']['K_rel']:.3g} "
                          "(CasADi + IPOPT, full network cost)"))
     if "observer" in data:
         o = data["observer"]

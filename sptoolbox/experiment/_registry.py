@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from ..errors import ConvergenceError, DataError, ModelError, RankError, Sptoolb
 from ..learn import UNCERTAINTY_WARN, GainUncertainty
 from ..models import Design, NetworkPlant, Plant
 from ..sim import Trajectory
+from ._areas import AREA_SPECS
 from ._network import NETWORK_LEARNERS, NETWORK_SPECS, NetworkLearner
 from ._output import OUTPUT_SPECS, NetworkOutputLearner
 from ._run import LearningRun, OutputLearningRun, Verdict
@@ -59,10 +60,10 @@ __all__ = [
 _ADVICE = ("lengthen the record (n_intervals, --samples), move the band toward the slow modes (band, --band) or drop "
            "more of the start (discard, --discard)")
 
-#: Every registered learner, keyed by ``(family, name)``: ``("sp", "slow" | "full" | "output")`` and
+#: Every registered learner, keyed by ``(family, name)``: ``("sp", "slow" | "full" | "output" | "decentral")`` and
 #: ``("network", "full" | "central" | "decentral" | "output-central" | "output-full")``.
 LEARNERS: dict[tuple[Family, str], LearnerSpec] = {
-    (spec.family, spec.name): spec for spec in (*SP_SPECS, *NETWORK_SPECS, *OUTPUT_SPECS)
+    (spec.family, spec.name): spec for spec in (*SP_SPECS, *AREA_SPECS, *NETWORK_SPECS, *OUTPUT_SPECS)
 }
 
 
@@ -140,7 +141,8 @@ def run_experiment(
     ----------
     plant : Plant or NetworkPlant
     learner : str
-        A registered name for the kind of plant: ``slow``, ``full``, ``output`` (SP / LTI plants); ``full``,
+        A registered name for the kind of plant: ``slow``, ``full``, ``output``, ``decentral`` (SP / LTI plants;
+        ``decentral`` needs ``areas`` in the model file: one slow learner per area); ``full``,
         ``central``, ``decentral``, ``output-central``, ``output-full`` (clustered networks).
     settings : LearningSettings, optional
     **options
@@ -169,8 +171,8 @@ def run_experiment(
         est, observer = spec.fit(plant, setup, traj, settings, discard)
     except ConvergenceError as exc:
         text = str(exc).splitlines()[0]
-        if "is indefinite" not in text or spec.kind.startswith("output"):
-            raise  # (the output learners' message already names the observer's estimate as the cause)
+        if "is indefinite" not in text or spec.kind.startswith("output") or spec.name == "decentral":
+            raise  # (the output learners' message already names the observer's estimate, the areas' the coupling)
         # The experiment checked that the behaviour gain stabilizes the plant, so the data are at fault.
         band = f"move the band (band, --band; now {settings.band[0]:.3g},{settings.band[1]:.3g} rad/s)"
         changes = [f"drop more of the start (discard, --discard; now {discard:.3g} s)",
@@ -289,18 +291,20 @@ def simulate_experiment(
 
 
 def run_learning(
-    plant: Plant, learner: LearnerKind = "slow", settings: LearningSettings | None = None
+    plant: Plant, learner: LearnerKind | Literal["decentral"] = "slow", settings: LearningSettings | None = None
 ) -> LearningRun:
     """Simulate an exploration experiment on ``plant``, learn from its data, and judge the gain.
 
     The behaviour policy is ``u = -K0 y + e(t)`` (slow) or ``u = -K0_full x + e(t)`` (full) with ``K0`` from
     the design table (zeros when the plant is stable and none is given), from ``x0`` of the design table.
-    ``run_experiment(plant, learner, settings)`` for an SP / LTI plant.
+    ``decentral`` (a plant whose model file has ``areas``) runs the slow learner's experiment and learns each
+    area's block of ``K`` from the area's own rows of ``y`` and columns of ``u`` (the diagonal blocks of ``K0``
+    start it). ``run_experiment(plant, learner, settings)`` for an SP / LTI plant.
 
     Parameters
     ----------
     plant : Plant
-    learner : {"slow", "full"}
+    learner : {"slow", "full", "decentral"}
     settings : LearningSettings, optional
 
     Returns
@@ -312,8 +316,8 @@ def run_learning(
     AssumptionError
         No stabilizing initial gain.
     """
-    if learner not in ("slow", "full"):
-        raise ModelError(f"learner must be 'slow' or 'full'; found {learner!r}")
+    if learner not in ("slow", "full", "decentral"):
+        raise ModelError(f"learner must be 'slow', 'full' or 'decentral'; found {learner!r}")
     return run_experiment(plant, learner, settings)
 
 

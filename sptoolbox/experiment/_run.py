@@ -147,7 +147,7 @@ class LearningRun:
             "history": _history(L.history_),
             "reference": {"K": None if self.reference_K is None else self.reference_K.tolist(),
                           "J_on_full": _num(self.J_reference),
-                          "what": _REFERENCE_WHAT[self.learner_kind]},
+                          "what": self.extra.get("reference_what", _REFERENCE_WHAT[self.learner_kind])},
             "gap": {"K_rel": _num(self.K_rel_gap)},
             "J_on_full": _num(self.J_on_full),
             "certificate": {"stable": self.stable, "max_real_pole": _num(self.max_real_pole),
@@ -156,8 +156,11 @@ class LearningRun:
         }
         if self.learner_kind == "decentral":
             out["gains"] = [g.tolist() for g in L.gains_]
-        if "structured" in self.extra:
-            out["reference"]["structured"] = self.extra["structured"]
+        if hasattr(L, "summary"):  # the decentralized learner of a plant with areas: one block per area
+            out["areas"] = L.summary()
+        for key in ("structured", "centralized"):
+            if key in self.extra:
+                out["reference"][key] = self.extra[key]
         if "J_convention" in self.extra:  # whose initial state the costs are over (x0 of the file, or N(0, I))
             out["J_convention"] = self.extra["J_convention"]
         out["uncertainty"] = None if self.uncertainty is None else self.uncertainty.to_dict()

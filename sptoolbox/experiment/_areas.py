@@ -1,0 +1,321 @@
+"""The decentralized learner of an SP / LTI plant with ``areas`` (a power-system import): one slow learner per area.
+
+Each area's coordinator measures its own rows ``slow`` of ``y = T x`` and drives its own columns ``inputs`` of
+``u``; it learns its gain block ``K_a`` from those signals alone (:class:`~sptoolbox.learn.SlowStateADP` on the
+area's columns, with the area's blocks of ``Q``, ``R`` and of the design ``K0``). The exploration is the slow
+learner's (one trajectory of the full plant under ``u = -K0 y + e(t)``); the gain is the block-diagonal
+``K`` (m x r) and is judged on the full plant. As everywhere, the model generates the data and judges the gain;
+the learners get the trajectory's columns and the weights, never the model.
+
+An area's own signals follow an LTI model of their own only when the other areas barely act on it: a strong
+coupling through states the area does not measure (a tie line between two coherent areas, say) leaves its data
+far from any model in ``(y_a, u_a)``, and the area's iteration then fails (its first ``P_0`` indefinite).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ConvergenceError, ModelError
+from ..learn import GainUncertainty, IterationRecord, SlowStateADP
+from ..models import Plant
+from ..sim import Trajectory
+from ._run import Verdict
+from ._settings import LearningSettings
+from ._sp import SP_SPECS, judge_sp
+from ._spec import LearnerSpec, Setup
+from ._steps import closed_loop_margin, require_stabilizing
+
+__all__ = ["AREA_SPECS", "AreaLearners", "area_mask", "best_area_gain", "judge_areas"]
+
+#: What ``reference.K`` of a decentralized area run is (``reference.what`` of ``learn --json``).
+AREA_REFERENCE_WHAT = "per-area diagonal blocks of Kbar"
+
+
+def area_mask(areas: Sequence[Any], m: int, r: int) -> np.ndarray:
+    """Boolean (m, r) mask of the entries a decentralized gain may use: ``inputs_a`` x ``slow_a`` of each area."""
+    mask = np.zeros((m, r), dtype=bool)
+    for a in areas:
+        mask[np.ix_(list(a.inputs), list(a.slow))] = True
+    return mask
+
+
+class AreaLearners:
+    """One :class:`~sptoolbox.learn.SlowStateADP` per area, each fed the area's own columns; the gains assembled.
+
+    Not a second learner: every area runs the one Kleinman core on ``y[:, slow_a]`` and ``u[:, inputs_a]`` with
+    its blocks of the weights. The attributes mirror those of :class:`~sptoolbox.learn.DecentralizedClusterADP`,
+    so that a :class:`~sptoolbox.experiment.LearningRun` reports either the same way.
+
+    Parameters
+    ----------
+    areas : sequence
+        Objects with ``name``, ``slow`` (indices into the columns of ``y``) and ``inputs`` (columns of ``u``), the
+        index sets partitioning their ranges (the :class:`~sptoolbox.models.Plant` ``areas``).
+    Q : ndarray of shape (r, r)
+    R : ndarray of shape (m, m)
+    K0 : ndarray of shape (m, r)
+        Only its diagonal blocks are used (area ``a``'s initial gain is ``K0[inputs_a, slow_a]``).
+    tol, max_iter, discard, interval
+        As in :class:`~sptoolbox.learn.OffPolicyADP`, shared by the areas.
+
+    Attributes
+    ----------
+    K_ : ndarray of shape (m, r)
+        The block-diagonal gain (zero outside the areas' blocks).
+    gains_ : list of ndarray
+        ``K_a`` of shape (len(inputs_a), len(slow_a)) per area.
+    estimators_ : list of SlowStateADP
+        The fitted per-area learners.
+    P_ : ndarray of shape (r, r)
+        The areas' ``P_a`` placed on their slow rows and columns.
+    history_ : list of list of IterationRecord
+    n_iter_, n_iter_per_area_, converged_, n_samples_, unknowns_, rank_, condition_, residual_
+        Largest iteration count, each area's, all converged, intervals, the largest area's unknowns, smallest rank,
+        largest condition number, largest final relative residual.
+    """
+
+    def __init__(self, *, areas: Sequence[Any], Q: Any, R: Any, K0: Any, tol: float = 1e-8, max_iter: int = 50,
+                 discard: float = 0.0, interval: float | None = None) -> None:
+        self.areas = areas
+        self.Q, self.R, self.K0 = Q, R, K0
+        self.tol, self.max_iter, self.discard, self.interval = tol, max_iter, discard, interval
+
+    def fit(self, trajectory: Trajectory) -> AreaLearners:
+        """Learn every area's block from its own columns of ``trajectory.y`` and ``trajectory.u``.
+
+        Returns
+        -------
+        self
+
+        Raises
+        ------
+        ConvergenceError
+            An area's iteration failed; the message names the area.
+        """
+        start = time.perf_counter()
+        Q, R, K0 = (np.asarray(v, dtype=float) for v in (self.Q, self.R, self.K0))
+        m, r = K0.shape
+        ests = []
+        for a in self.areas:
+            rows, cols = list(a.slow), list(a.inputs)
+            sub = Trajectory(t=trajectory.t, u=trajectory.u[:, cols], y=trajectory.y[:, rows],
+                             interval=trajectory.interval)
+            est = SlowStateADP(Q=Q[np.ix_(rows, rows)], R=R[np.ix_(cols, cols)], K0=K0[np.ix_(cols, rows)],
+                               tol=self.tol, max_iter=self.max_iter, discard=self.discard, interval=self.interval)
+            try:
+                ests.append(est.fit(sub))
+            except ConvergenceError as exc:
+                raise ConvergenceError(f"area {a.name}: {str(exc).splitlines()[0]}", exc.history) from None
+        self.estimators_ = ests
+        self.gains_ = [e.K_ for e in ests]
+        K, P = np.zeros((m, r)), np.zeros((r, r))
+        for a, e in zip(self.areas, ests, strict=True):
+            K[np.ix_(list(a.inputs), list(a.slow))] = e.K_
+            P[np.ix_(list(a.slow), list(a.slow))] = e.P_
+        self.K_, self.P_ = K, P
+        self.history_: list[list[IterationRecord]] = [e.history_ for e in ests]
+        self.n_iter_per_area_ = [int(e.n_iter_) for e in ests]
+        self.n_iter_ = max(self.n_iter_per_area_)
+        self.converged_ = all(e.converged_ for e in ests)
+        self.n_samples_ = ests[0].n_samples_
+        self.unknowns_ = max(e.unknowns_ for e in ests)
+        self.rank_ = min(e.rank_ for e in ests)
+        self.residual_ = max(e.residual_ for e in ests)
+        self.exploration_time_ = ests[0].exploration_time_
+        self.interval_ = ests[0].interval_
+        self.learn_time_ = time.perf_counter() - start
+        return self
+
+    @property
+    def condition_(self) -> float:
+        """Largest condition number over the areas."""
+        return max(e.condition_ for e in self.estimators_)
+
+    def uncertainty(self, n_blocks: int = 8) -> GainUncertainty:
+        """Each area's block jackknife, combined as for the clusters of a network: errors add in quadrature.
+
+        Returns
+        -------
+        GainUncertainty
+            ``K_rel = sqrt(sum_a se_a^2) / ||K||``; per-block values are the worst area's.
+        """
+        parts = [e.uncertainty(n_blocks=n_blocks) for e in self.estimators_]
+        norm_K = float(np.linalg.norm(self.K_)) or 1.0
+        se = [p.K_rel * (float(np.linalg.norm(K)) or 1.0) for p, K in zip(parts, self.gains_, strict=True)]
+        failed = tuple(f"area {a.name} {msg}" for a, p in zip(self.areas, parts, strict=True) for msg in p.failed)
+        n_done = min(len(p.block_K_rel) for p in parts)
+        return GainUncertainty(K_rel=float(np.sqrt(np.sum(np.square(se)))) / norm_K,
+                               block_K_rel_max=max(p.block_K_rel_max for p in parts),
+                               n_blocks=min(p.n_blocks for p in parts),
+                               block_K_rel=tuple(max(p.block_K_rel[b] for p in parts) for b in range(n_done)),
+                               failed=failed)
+
+    def summary(self) -> list[dict[str, Any]]:
+        """Per area: ``name``, ``slow``, ``inputs``, ``K``, ``iterations``, ``converged``, ``residual``."""
+        return [{"name": a.name, "slow": [int(i) for i in a.slow], "inputs": [int(i) for i in a.inputs],
+                 "K": e.K_.tolist(), "iterations": int(e.n_iter_), "converged": bool(e.converged_),
+                 "residual": float(e.residual_)}
+                for a, e in zip(self.areas, self.estimators_, strict=True)]
+
+
+def best_area_gain(plant: Plant, K_start: np.ndarray, *, max_iter: int = 500) -> dict[str, Any]:
+    """The best block-diagonal (decentralized) gain on ``y`` for the full plant's cost, by L-BFGS-B.
+
+    Minimizes ``J(K) = trace(S X)`` over the entries the areas' mask allows, with ``Acl' X + X Acl + T'(Q +
+    K'RK)T = 0``, ``Acl = A - B K T`` on the full plant and ``S`` from the design's ``x0`` (or the initial
+    covariance of the cost convention); the gradient is ``2 (R K T - B'X) P T'`` with ``Acl P + P Acl' + S = 0``
+    (static output feedback). The answer's cost is recomputed with :func:`~sptoolbox.reference.slow_gain_cost`.
+
+    Parameters
+    ----------
+    plant : Plant
+        With ``areas``.
+    K_start : ndarray of shape (m, r)
+        A stabilizing block-diagonal start.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"optimal"``, or why not), ``K`` (None unless optimal), ``J``, ``iterations``, ``method``.
+    """
+    from scipy.optimize import minimize
+
+    from ..reference import slow_gain_cost
+
+    s, d = plant.system, plant.design
+    full = s.full()
+    A, B, T = full.A, full.B, s.T
+    mask = area_mask(plant.areas, s.n_inputs, s.n_slow)
+    if d.x0 is not None:
+        x0 = np.asarray(d.x0, dtype=float).ravel()
+        S = np.outer(x0, x0)
+    else:
+        S = plant.initial_covariance if plant.initial_covariance is not None else np.eye(A.shape[0])
+    Q, R = np.asarray(d.Q, dtype=float), np.asarray(d.R, dtype=float)
+    J0 = slow_gain_cost(s, K_start, Q, R, x0=d.x0, S0=plant.initial_covariance)
+    if not np.isfinite(J0):
+        return {"status": "start_not_stabilizing", "K": None, "J": None, "iterations": 0, "method": "L-BFGS-B"}
+
+    # Entries scaled by the start's (a speed gain is hundreds of times an angle gain): every variable is O(1).
+    scale = np.where(np.abs(K_start[mask]) > 0, np.abs(K_start[mask]), 1.0)
+
+    def cost(k: np.ndarray) -> tuple[float, np.ndarray]:
+        K = np.zeros(mask.shape)
+        K[mask] = k * scale
+        Acl = A - B @ K @ T
+        if np.max(np.linalg.eigvals(Acl).real) >= 0:
+            return 1e6, np.zeros_like(k)  # far above the start (scaled to 1): the line search backs off
+        X = sla.solve_continuous_lyapunov(Acl.T, -(T.T @ (Q + K.T @ R @ K) @ T))
+        P = sla.solve_continuous_lyapunov(Acl, -S)
+        grad = 2.0 * (R @ K @ T - B.T @ X) @ P @ T.T
+        return float(np.sum(S * X)) / J0, grad[mask] * scale / J0
+
+    res = minimize(cost, np.ones(scale.size) * np.sign(K_start[mask] + (K_start[mask] == 0)), jac=True,
+                   method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-9, "ftol": 1e-15})
+    K = np.zeros(mask.shape)
+    K[mask] = res.x * scale
+    J = slow_gain_cost(s, K, Q, R, x0=d.x0, S0=plant.initial_covariance)
+    # Optimal: the (scaled, relative) gradient vanishes; L-BFGS-B's own flag also fails when the line search
+    # cannot improve a cost already flat to rounding, which is an optimum too.
+    gradient = float(np.max(np.abs(cost(res.x)[1]))) if np.isfinite(J) else float("inf")
+    ok = bool(np.isfinite(J) and J <= J0 * (1 + 1e-12) and gradient < 1e-6)
+    return {"status": "optimal" if ok else f"not_converged: {res.message} (gradient {gradient:.3g})",
+            "K": K if ok else None, "J": float(J) if ok else None, "iterations": int(res.nit),
+            "method": "L-BFGS-B from the blocks of Kbar (or of K0), full-plant cost"}
+
+
+def judge_areas(plant: Plant, K: np.ndarray) -> Verdict:
+    """The :class:`Verdict` of a block-diagonal area gain on the full plant.
+
+    The reference ``K`` is the block-diagonal part of Kbar (its per-area blocks), with its cost; ``extra``
+    holds ``centralized`` (Kbar itself and its cost: what the decentralized structure gives up at best),
+    ``structured`` (the best block-diagonal gain for the full-plant cost, :func:`best_area_gain`:
+    ``status``, ``K``, ``J``, ``K_rel``) and ``J_convention``.
+    """
+    from ..reference import slow_gain_cost
+
+    s, d = plant.system, plant.design
+    K = np.asarray(K, dtype=float)
+    mask = area_mask(plant.areas, s.n_inputs, s.n_slow)
+    central = judge_sp(plant, "slow", K)  # J_on_full and stability of u = -K y; the reference is Kbar
+    Kbar = np.asarray(central.reference_K)
+    ref = np.where(mask, Kbar, 0.0)
+    J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=d.x0, S0=plant.initial_covariance)
+    full = s.full()
+    stable, max_re = closed_loop_margin(full.A - full.B @ K @ s.T)
+    start = ref if np.isfinite(J_ref) else np.where(mask, np.asarray(d.K0 if d.K0 is not None else ref), 0.0)
+    opt = best_area_gain(plant, start)
+    structured = {"status": opt["status"], "K": None if opt["K"] is None else opt["K"].tolist(), "J": opt["J"],
+                  "K_rel": None if opt["K"] is None else float(np.linalg.norm(K - opt["K"])
+                                                               / np.linalg.norm(opt["K"])),
+                  "method": opt["method"]}
+    extra = {"J_convention": plant.cost_convention, "structured": structured,
+             "centralized": {"K": Kbar.tolist(), "J_on_full": central.J_reference,
+                             "what": "Kbar (slow LQR on As, Bs), centralized: every input sees every slow state"},
+             "reference_what": AREA_REFERENCE_WHAT}
+    return Verdict(reference_K=ref, K_rel_gap=float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
+                   J_on_full=central.J_on_full, J_reference=J_ref, stable=stable, max_real_pole=max_re, extra=extra)
+
+
+# --- the pipeline steps -------------------------------------------------------------------------------------------
+
+_SLOW = next(spec for spec in SP_SPECS if spec.name == "slow")
+
+#: The refusal of a plant whose model file has no areas.
+NO_AREAS = "needs areas in the model file (e.g. from sptoolbox import-andes)"
+
+
+def _prepare(plant: Plant, settings: LearningSettings, options: dict[str, Any]) -> Setup:
+    areas = getattr(plant, "areas", None)
+    if not areas:
+        raise ModelError(f"the decentral learner {NO_AREAS}; {plant.name} has none")
+    setup = _SLOW.prepare(plant, settings, options)  # the slow learner's checks, weights and experiment
+    weights = setup.parts["weights"]
+    s = plant.system
+    K0 = np.asarray(weights["K0"], dtype=float)
+    K0_blocks = np.where(area_mask(areas, s.n_inputs, s.n_slow), K0, 0.0)
+    if np.any(K0_blocks != K0):
+        # The areas start from the diagonal blocks of K0 only: Kleinman needs those to stabilize the plant too.
+        full = s.full()
+        require_stabilizing(full.A - full.B @ K0_blocks @ s.T, message=(
+            "the diagonal blocks of K0 (the areas' initial gains) do not stabilize the full plant (max Re eig of "
+            "the closed loop {margin:.4g}): give a K0 whose area blocks alone stabilize it"))
+    setup.parts["areas"] = tuple(areas)
+    setup.parts["K0_blocks"] = K0_blocks
+    return setup
+
+
+def _fit(plant: Plant, setup: Setup, traj: Trajectory, settings: LearningSettings,
+         discard: float) -> tuple[Any, None]:
+    w = setup.parts["weights"]
+    est = AreaLearners(areas=setup.parts["areas"], Q=w["Q"], R=w["R"], K0=setup.parts["K0_blocks"],
+                       tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval)
+    try:
+        return est.fit(traj), None
+    except ConvergenceError as exc:
+        text = str(exc).splitlines()[0]
+        if "is indefinite" not in text:
+            raise
+        raise ConvergenceError(
+            f"{text}; K0 was checked to stabilize the plant, so the area's own signals do not follow an LTI model "
+            "of their own: the other areas act on it through states it does not measure (e.g. a tie line), too "
+            "strongly for a decentralized design from these data; the slow learner (--learner slow) sees all of y",
+            exc.history) from None
+
+
+def _judge(plant: Plant, K: np.ndarray) -> Verdict:
+    return judge_areas(plant, K)
+
+
+AREA_SPECS = (
+    LearnerSpec(name="decentral", family="sp", kind="decentral",
+                description="one slow learner per area of the model file on its own y rows and inputs; judged "
+                "against the per-area blocks of Kbar",
+                prepare=_prepare, band=_SLOW.band, simulate=_SLOW.simulate, fit=_fit, judge=_judge),
+)
