@@ -82,8 +82,14 @@ def _same(before: Any, after: Any, path: str = "") -> None:
         assert after == before, path
 
 
+#: Learners registered after the refactor: nothing of the former workflows to reproduce (their own tests pin them).
+AFTER_REFACTOR = {("sp", "decentral")}
+
+
 def test_every_registered_learner_is_recorded():
-    assert sorted(f"{'network-' if fam == 'network' else ''}{name}" for fam, name in LEARNERS) == sorted(CASES)
+    recorded = sorted(f"{'network-' if fam == 'network' else ''}{name}" for fam, name in LEARNERS
+                      if (fam, name) not in AFTER_REFACTOR)
+    assert recorded == sorted(CASES)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -110,7 +116,7 @@ def test_thin_entry_points_are_run_experiment(chow_kokotovic):
     assert run_learning(chow_kokotovic, "full", settings).to_dict()["K"] == BEFORE["full"]["K"]
     net = small_network()
     assert run_network_learning(net, "central", settings).to_dict()["K"] == BEFORE["network-central"]["K"]
-    with pytest.raises(ModelError, match="learner must be one of slow, full, output for an SP / LTI plant"):
+    with pytest.raises(ModelError, match="learner must be one of slow, full, decentral, output for an SP / LTI plant"):
         run_experiment(chow_kokotovic, "central")
     with pytest.raises(ModelError, match="learner must be one of full, central, decentral, output-central"):
         run_experiment(net, "slow")

@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import ConvergenceError, ModelError
+from .._core._warn import warn
+from ..errors import ConvergenceError, ModelError, WeakSeparationWarning
 from ..learn import GainUncertainty, IterationRecord, SlowStateADP
 from ..models import Plant
+from ..models._split import _moduli, slow_mode_mismatch
 from ..sim import Trajectory
 from ._run import Verdict
 from ._settings import LearningSettings
@@ -31,7 +33,7 @@ from ._sp import SP_SPECS, judge_sp
 from ._spec import LearnerSpec, Setup
 from ._steps import closed_loop_margin, require_stabilizing
 
-__all__ = ["AREA_SPECS", "AreaLearners", "area_mask", "best_area_gain", "judge_areas"]
+__all__ = ["AREA_SPECS", "AreaLearners", "area_coupling", "area_mask", "best_area_gain", "judge_areas"]
 
 #: What ``reference.K`` of a decentralized area run is (``reference.what`` of ``learn --json``).
 AREA_REFERENCE_WHAT = "per-area diagonal blocks of Kbar"
@@ -267,6 +269,9 @@ def judge_areas(plant: Plant, K: np.ndarray) -> Verdict:
 
 _SLOW = next(spec for spec in SP_SPECS if spec.name == "slow")
 
+#: Above this :func:`area_coupling` mismatch the decentralized learner warns (the areas' own slow blocks miss
+#: the coupled slow model's modes by more than 10 %, the threshold of a given T's slow-mode check).
+AREA_COUPLING_WARN = 0.1
 #: The refusal of a plant whose model file has no areas.
 NO_AREAS = "needs areas in the model file (e.g. from sptoolbox import-andes)"
 
@@ -286,9 +291,35 @@ def _prepare(plant: Plant, settings: LearningSettings, options: dict[str, Any]) 
         require_stabilizing(full.A - full.B @ K0_blocks @ s.T, message=(
             "the diagonal blocks of K0 (the areas' initial gains) do not stabilize the full plant (max Re eig of "
             "the closed loop {margin:.4g}): give a K0 whose area blocks alone stabilize it"))
+    mismatch, coupled, alone = area_coupling(plant)
+    if mismatch > AREA_COUPLING_WARN:
+        warn(
+            f"the areas are strongly coupled: the slow model's modes ({_moduli(coupled)} rad/s) and those of each "
+            f"area alone ({_moduli(alone)}) are {100 * mismatch:.0f} % apart, so an area's own signals hardly "
+            "follow a model of their own and the decentralized design from local data may fail or be far from "
+            "the best block-diagonal gain; the slow learner (--learner slow) sees all of y",
+            WeakSeparationWarning)
     setup.parts["areas"] = tuple(areas)
     setup.parts["K0_blocks"] = K0_blocks
     return setup
+
+
+def area_coupling(plant: Plant) -> tuple[float, np.ndarray, np.ndarray]:
+    """How far the areas' own blocks of the slow model are from the whole: ``(mismatch, coupled, alone)``.
+
+    ``mismatch`` is :func:`~sptoolbox.models._split.slow_mode_mismatch` of the eigenvalues of the slow model
+    with every off-area block zeroed (each area alone, ``alone``) against those of the slow model (``coupled``):
+    about the coupling's eps for weakly coupled areas, of order 1 when the coupling makes the slow dynamics (the
+    inter-area modes of a grid exist only through its tie lines).
+    """
+    As = plant.system.slow().A
+    r = As.shape[0]
+    mask = np.zeros((r, r), dtype=bool)
+    for area in plant.areas:
+        mask[np.ix_(area.slow, area.slow)] = True
+    coupled = np.linalg.eigvals(As)
+    alone = np.linalg.eigvals(np.where(mask, As, 0.0))
+    return slow_mode_mismatch(alone, coupled), coupled, alone
 
 
 def _fit(plant: Plant, setup: Setup, traj: Trajectory, settings: LearningSettings,
@@ -302,10 +333,13 @@ def _fit(plant: Plant, setup: Setup, traj: Trajectory, settings: LearningSetting
         text = str(exc).splitlines()[0]
         if "is indefinite" not in text:
             raise
+        mismatch, coupled, alone = area_coupling(plant)
         raise ConvergenceError(
             f"{text}; K0 was checked to stabilize the plant, so the area's own signals do not follow an LTI model "
             "of their own: the other areas act on it through states it does not measure (e.g. a tie line), too "
-            "strongly for a decentralized design from these data; the slow learner (--learner slow) sees all of y",
+            f"strongly for a decentralized design from these data (the slow model's modes {_moduli(coupled)} "
+            f"rad/s, each area alone {_moduli(alone)}: {100 * mismatch:.0f} % apart); the slow learner "
+            "(--learner slow) sees all of y",
             exc.history) from None
 
 

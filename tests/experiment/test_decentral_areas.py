@@ -3,8 +3,10 @@
 Measured (seed 0, default settings): on examples/plants/kundur_andes.json area1's iteration fails at P_0 (its
 own signals follow no LTI model: relative residual 0.727; the tie line couples the areas through the other
 area's angle, which area1 does not measure). With the inter-area couplings of A scaled by 1e-4 (row sums kept,
-so still a Laplacian), both areas converge in 9 iterations; the gap to Kbar's per-area blocks is 0.27 %, to the
-best block-diagonal gain 1.1 %; J = 72603.9 vs 72603.2 (blocks of Kbar), 72600.9 (best block-diagonal).
+so still a Laplacian), both areas converge in 9 iterations; the gap to Kbar's per-area blocks is 0.14 %;
+J = 105671.8 vs 105671.3 (blocks of Kbar), 105667.0 (best block-diagonal). On the real file (design Q = I (x)
+diag(1, omega_s^2), R = I) the blocks of Kbar cost 95914.0, the best block-diagonal gain 92866.3 and the
+centralized Kbar 90331.5.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sptoolbox.errors import ConvergenceError, ModelError
+from sptoolbox.errors import ConvergenceError, ModelError, WeakSeparationWarning
 from sptoolbox.experiment import LearningSettings, run_experiment, run_learning, simulate_experiment
 from sptoolbox.experiment._areas import area_mask, judge_areas
 from sptoolbox.models import load_model
@@ -96,8 +98,10 @@ def test_kundur_areas_are_too_coupled():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plant = load_model(KUNDUR)
+    # Warned before learning: each area alone has none of the coupled slow model's modes (37 % apart).
+    with pytest.warns(WeakSeparationWarning, match=r"areas are strongly coupled.* 37 % apart"):  # noqa: PT031
         with pytest.raises(ConvergenceError, match=r"area area1: iteration 0: P_0 is indefinite.*do not follow an "
-                           r"LTI model of their own"):
+                           r"LTI model of their own.*each area alone 2\.53, 3\.09"):
             run_learning(plant, "decentral")
 
 
@@ -111,10 +115,10 @@ def test_kundur_reference():
     blocks = np.where(area_mask(plant.areas, 2, 4), Kbar, 0.0)
     v = judge_areas(plant, blocks)
     assert v.K_rel_gap == 0.0 and v.stable is True
-    assert v.J_reference == pytest.approx(55291.2, rel=1e-4)  # the blocks of Kbar
-    assert v.extra["centralized"]["J_on_full"] == pytest.approx(41433.9, rel=1e-4)
+    assert v.J_reference == pytest.approx(95914.0, rel=1e-4)  # the blocks of Kbar
+    assert v.extra["centralized"]["J_on_full"] == pytest.approx(90331.5, rel=1e-4)
     st = v.extra["structured"]
-    assert st["status"] == "optimal" and st["J"] == pytest.approx(49671.8, rel=1e-3)
+    assert st["status"] == "optimal" and st["J"] == pytest.approx(92866.3, rel=1e-3)
     assert st["J"] == pytest.approx(slow_gain_cost(s, np.array(st["K"]), d.Q, d.R, S0=plant.initial_covariance))
 
 
