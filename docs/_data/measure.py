@@ -441,6 +441,134 @@ def _real_plant() -> dict[str, str]:
     return out
 
 
+@group("power")
+def _power() -> dict[str, str]:
+    """docs/power.md: ANDES's Kundur and NPCC cases imported and learned with the defaults, as a user runs them."""
+    import json
+    import subprocess
+
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env = dict(os.environ, PYTHONPATH=path)
+
+    def run(*args: str, cwd: Path) -> tuple[dict[str, Any], list[str]]:
+        """``sptoolbox ARGS --json`` in a fresh process: its JSON and its ``warning:`` / ``error:`` lines."""
+        proc = subprocess.run([sys.executable, "-m", "sptoolbox", *args, "--json"], cwd=cwd, env=env,
+                              capture_output=True, text=True, timeout=600)
+        lines = [x for x in proc.stderr.splitlines() if x.startswith(("warning: ", "error: "))]
+        return (json.loads(proc.stdout) if proc.stdout.strip() else {}), lines
+
+    def zeta(z: complex) -> str:
+        return f"{-z.real / abs(z):.3f}"
+
+    import warnings
+
+    from sptoolbox.power import from_andes
+    from sptoolbox.power._plant import slow_model_blockers
+
+    out: dict[str, str] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        imp, warned = run("import-andes", "kundur", "--out", "kundur.json", cwd=folder)
+        out["k_areas"] = " / ".join("{" + ", ".join(a["machines"]) + "}" for a in imp["areas"])
+        out["k_coherency"] = f"{imp['coherency']['coherency']:.3f}"
+        out["k_eps_spectral"] = f"{imp['coherency']['eps_spectral']:.3f}"
+        out["k_eps"] = f"{imp['eps']:.3f}"
+        (mode,) = imp["slow_modes"]
+        out["k_hz"] = f"{mode['frequency_hz']:.3f} Hz"
+        out["k_zeta_open"] = f"{mode['damping_ratio']:.3f}"
+        out["k_import_warning"] = warned[0] if warned else "(none)"
+        learn, warned = run("learn", "kundur.json", cwd=folder)
+        out["k_gap"] = pct2(learn["gap"]["K_rel"])
+        out["k_K_rel"] = pct2(learn["uncertainty"]["K_rel"])
+        out["k_iterations"] = str(learn["iterations"])
+        out["k_J_ratio"] = f"{learn['J_on_full'] / learn['reference']['J_on_full']:.5f}"
+        out["k_stable"] = str(learn["certificate"]["stable"])
+        out["k_samples"] = str(learn["samples"])
+        out["k_discard"] = f"{learn['discard']:.0f} s"
+        K = np.asarray(learn["K"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            plant = from_andes("kundur")
+            full = from_andes("kundur", machines="full", areas=plant.area_machines)
+        out["k_zeta_k0"] = zeta(plant.inter_area_mode(plant.K0))
+        out["k_zeta_learned"] = zeta(plant.inter_area_mode(K))
+        out["kf_states"] = str(full.A.shape[0])
+        out["kf_hz"] = f"{full.inter_area_mode().imag / (2 * np.pi):.3f} Hz"
+        out["kf_zeta_open"] = zeta(full.inter_area_mode())
+        out["kf_zeta_learned"] = zeta(full.inter_area_mode(K))
+        out["kf_max_re"] = f"{np.max(np.linalg.eigvals(full.closed_loop(K)).real):.3f}"
+        _, errors = run("import-andes", "kundur", "--machines", "full", "--out", "full.json", cwd=folder)
+        out["kf_error"] = errors[-1]
+        out["kf_blockers"] = slow_model_blockers(full)
+        # NPCC: two areas found, a weak split accepted from min_gap 1.3.
+        _, errors = run("import-andes", "npcc", "--areas", "2", "--out", "npcc.json", cwd=folder)
+        out["n_error"] = errors[-1]
+        imp, warned = run("import-andes", "npcc", "--areas", "2", "--min-gap", "1.3", "--out", "npcc.json",
+                          cwd=folder)
+        out["n_sizes"] = " and ".join(str(len(a["machines"])) for a in imp["areas"])
+        out["n_area2"] = ", ".join(imp["areas"][1]["machines"])
+        out["n_coherency"] = f"{imp['coherency']['coherency']:.3f}"
+        out["n_eps_spectral"] = f"{imp['coherency']['eps_spectral']:.3f}"
+        out["n_eps"] = f"{imp['eps']:.3f}"
+        out["n_states"] = str(imp["n_states"])
+        (mode,) = imp["slow_modes"][:1]
+        out["n_hz"] = f"{mode['frequency_hz']:.3f} Hz"
+        out["n_zeta_open"] = f"{mode['damping_ratio']:.3f}"
+        # A cheaper input (R = 0.01 I): the gain then damps NPCC's inter-area mode.
+        run("import-andes", "npcc", "--areas", "2", "--min-gap", "1.3", "--input-weight", "0.01", "--out",
+            "npcc_r.json", cwd=folder)
+        cheap, _ = run("learn", "npcc_r.json", cwd=folder)
+        out["n_r_gap"] = pct2(cheap["gap"]["K_rel"])
+        K_cheap = np.asarray(cheap["K"])
+        learn, _ = run("learn", "npcc.json", cwd=folder)
+        out["n_gap"] = pct2(learn["gap"]["K_rel"])
+        out["n_K_rel"] = pct2(learn["uncertainty"]["K_rel"])
+        out["n_J_ratio"] = f"{learn['J_on_full'] / learn['reference']['J_on_full']:.5f}"
+        out["n_stable"] = str(learn["certificate"]["stable"])
+        K = np.asarray(learn["K"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        npcc = from_andes("npcc", areas=2, min_gap=1.3)
+        from sptoolbox.power import coi_map, linearize_andes
+
+        lin = linearize_andes("npcc", machines="full")
+    # Where the second area's machines are: the case's own regions (its Area table, by bus).
+    from collections import Counter
+
+    import andes
+
+    andes.config_logger(stream_level=50)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ss = andes.load(andes.get_case("npcc/npcc.raw"), addfile=andes.get_case("npcc/npcc_full.dyr"),
+                        setup=True, no_output=True, default_config=True)
+    region = dict(zip(ss.Area.idx.v, ss.Area.name.v, strict=True))
+    bus_region = {b: region[a] for b, a in zip(ss.Bus.idx.v, ss.Bus.area.v, strict=True)}
+    machine_region = {m.name.v[i]: bus_region[m.bus.v[i]] for m in (ss.GENCLS, ss.GENROU) for i in range(m.n)}
+    counts = Counter(machine_region[g] for g in npcc.areas.names[1])
+    out["n_area2_regions"] = ", ".join(f"{n} in {r}" for r, n in counts.most_common())
+    out["n_zeta_learned"] = zeta(npcc.inter_area_mode(K))
+    out["n_zeta_k0"] = zeta(npcc.inter_area_mode(npcc.K0))
+    out["n_r_zeta"] = zeta(npcc.inter_area_mode(K_cheap))
+    # The same gain on ANDES's full 334-state NPCC: one unstable mode stays, an exciter mode no input reaches.
+    T = coi_map(lin.M, npcc.area_machines, delta_index=lin.delta_index, omega_index=lin.omega_index,
+                n_states=lin.A.shape[0])
+    B = lin.machine_B @ npcc.P
+    lam, V = np.linalg.eig(lin.A)
+    k = int(np.argmax(lam.real))
+    W = np.linalg.inv(V)
+    part = np.abs(V[:, k] * W[k])
+    top = np.argsort(-part)[:2]
+    out["nf_states"] = str(lin.A.shape[0])
+    out["nf_unstable"] = f"{lam[k].real:.4f} 1/s"
+    out["nf_states_of_mode"] = " and ".join(lin.state_names[i] for i in top)
+    out["nf_ctrb"] = sci(float(np.max(np.abs(W[k] @ lin.machine_B))) / float(np.max(np.abs(W[k]))), 1)
+    cl = np.linalg.eigvals(lin.A - B @ K @ T)
+    out["nf_max_re"] = f"{np.max(cl.real):.4f}"
+    out["nf_second_re"] = f"{np.sort(cl.real)[-2]:.3f}"
+    return out
+
+
 @group("output")
 def _output():
     """Output feedback on chow-kokotovic-output with the defaults (run_output_learning), and its quick run."""

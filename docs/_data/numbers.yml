@@ -316,6 +316,54 @@ plant_modes:
   three_jk: 1.0-1.5 %
   three_record: 108 s
   w_slow: 3.34 rad/s
+power:
+  k_J_ratio: '0.99995'
+  k_K_rel: 0.013 %
+  k_areas: '{GENROU_1, GENROU_2} / {GENROU_3, GENROU_4}'
+  k_coherency: '0.065'
+  k_discard: 40 s
+  k_eps: '0.542'
+  k_eps_spectral: '0.288'
+  k_gap: 0.18 %
+  k_hz: 0.630 Hz
+  k_import_warning: 'warning: eps = 0.542 (the slow model''s fastest mode over the fast block''s slowest): the time scales are weakly separated (eps >= 0.5), so the reduced design has no O(eps) guarantee; check the learned gain on the full plant (sptoolbox certify) and its uncertainty'
+  k_iterations: '9'
+  k_samples: '3834'
+  k_stable: 'True'
+  k_zeta_k0: '0.186'
+  k_zeta_learned: '0.222'
+  k_zeta_open: '0.063'
+  kf_blockers: '26 modes slower than the areas'' swing (4.05 rad/s) belong mostly to other states (TGOV1 LL_x, TGOV1 LAG_y, EXDC2 LL_x, GENROU e1q): the controllers'' and fluxes'' own dynamics are as slow as the areas'' swing, so centre-of-inertia states are not this model''s slow states; the classical machines (machines=''classical'', --machines classical) give the swing model slow coherency is defined on'
+  kf_error: 'error: full.json: the split given by T inverts the time scales: its fast block''s slowest mode is 0.142 rad/s and the slow model''s fastest 4.049 rad/s (ratio 0.0351, need >= min_gap = 1.5); choose T (the slow states) again; 26 modes slower than the areas'' swing (4.05 rad/s) belong mostly to other states (TGOV1 LL_x, TGOV1 LAG_y, EXDC2 LL_x, GENROU e1q): the controllers'' and fluxes'' own dynamics are as slow as the areas'' swing, so centre-of-inertia states are not this model''s slow states; the classical machines (machines=''classical'', --machines classical) give the swing model slow coherency is defined on'
+  kf_hz: 0.647 Hz
+  kf_max_re: '-0.127'
+  kf_states: '52'
+  kf_zeta_learned: '0.188'
+  kf_zeta_open: '0.034'
+  n_J_ratio: '0.99981'
+  n_K_rel: 0.46 %
+  n_area2: GENCLS_10, GENCLS_11, GENCLS_12, GENCLS_13, GENCLS_14, GENCLS_15, GENROU_46
+  n_area2_regions: 6 in MISO, 1 in IESO
+  n_coherency: '0.771'
+  n_eps: '0.716'
+  n_eps_spectral: '0.551'
+  n_error: 'error: npcc.json: the split given by T does not separate the time scales: its fast block''s slowest mode is 2.03 rad/s and the slow model''s fastest 1.453 rad/s (ratio 1.4, need >= min_gap = 1.5); choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a weaker split'
+  n_gap: 1.7 %
+  n_hz: 0.230 Hz
+  n_r_gap: 2.1 %
+  n_r_zeta: '0.404'
+  n_sizes: 41 and 7
+  n_stable: 'True'
+  n_states: '96'
+  n_zeta_k0: '0.456'
+  n_zeta_learned: '0.174'
+  n_zeta_open: '0.170'
+  nf_ctrb: 1e-15
+  nf_max_re: '0.0112'
+  nf_second_re: '-0.059'
+  nf_states: '334'
+  nf_states_of_mode: W_x IEEEX1 4 and W_x IEEEX1 3
+  nf_unstable: 0.0112 1/s
 rank:
   band100: '950'
   band30: '387'

@@ -64,6 +64,9 @@ def register(sub: Any) -> None:
     p.add_argument("--min-gap", type=_positive_float, default=None, metavar="G",
                    help="write min_gap = G into the file: the smallest accepted ratio of the fast block's slowest "
                         "mode to the slow model's fastest (default 1.5)")
+    p.add_argument("--input-weight", type=_positive_float, default=1.0, metavar="R",
+                   help="design weight of the area inputs, R = R I (default 1; Q weights each area's angle in rad "
+                        "and its rate in rad/s): smaller spends more power, damps the inter-area modes more")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_import)
 
@@ -97,7 +100,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
         raise ModelFileError(f"{out}: exists; refusing to overwrite it (pass --force)")
     t0 = time.perf_counter()
     plant = from_andes(args.case, areas=args.areas, inputs=args.inputs, machines=args.machines,
-                       damping=args.damping, method=args.method, addfile=args.addfile, min_gap=args.min_gap)
+                       damping=args.damping, method=args.method, addfile=args.addfile, min_gap=args.min_gap,
+                       input_weight=args.input_weight)
     t_andes = time.perf_counter() - t0
     data = plant.to_dict()
     # The file is checked as every command will read it (the split of T above all) before anything is written.

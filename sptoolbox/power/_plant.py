@@ -244,6 +244,7 @@ def area_plant(
     name: str = "grid",
     description: str = "",
     min_gap: float | None = None,
+    input_weight: float = 1.0,
     info: dict[str, Any] | None = None,
 ) -> PowerPlant:
     """Put a linearized grid on given areas: ``T`` (centres of inertia), area inputs, ``Q``, ``R``, ``K0``.
@@ -269,6 +270,8 @@ def area_plant(
     name, description : str
     min_gap : float, optional
         Written to the model file (the split check's smallest accepted ratio).
+    input_weight : float
+        ``R = input_weight I``: smaller spends more power on the areas' inputs (more inter-area damping).
     info : dict, optional
         Kept on the result (where the plant came from).
 
@@ -310,13 +313,20 @@ def area_plant(
     Q = np.kron(np.eye(r), np.diag([1.0, network.omega_s**2]))
     names = tuple(state_names) if state_names is not None else tuple(f"x{i + 1}" for i in range(n_states))
     return PowerPlant(
-        name=name, description=description, A=A, B=B, T=T, K0=K0, Q=Q, R=np.eye(r),
+        name=name, description=description, A=A, B=B, T=T, K0=K0, Q=Q, R=_positive(input_weight) * np.eye(r),
         areas=areas if isinstance(areas, PowerAreas) else None, area_machines=groups,
         machine_names=network.names, M=M, machine_B=Bm, input_machines=inputs, P=P,
         state_names=names, slow_names=coi_names(r), input_names=tuple(f"u area{a + 1}" for a in range(r)),
         network=network, delta_index=np.asarray(delta_index, dtype=int), omega_index=np.asarray(omega_index, dtype=int),
         min_gap=min_gap, info=dict(info or {}),
     )
+
+
+def _positive(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) or not (
+            np.isfinite(value) and value > 0):
+        raise ModelError(f"input_weight must be a finite number > 0; found {value!r}")
+    return float(value)
 
 
 def _given_areas(areas: Sequence[Sequence[Any]], names: tuple[str, ...]) -> tuple[tuple[int, ...], ...]:
@@ -347,6 +357,7 @@ def from_andes(
     method: str = "chow",
     addfile: str | None = None,
     min_gap: float | None = None,
+    input_weight: float = 1.0,
 ) -> PowerPlant:
     """Load an ANDES case, linearize it and put it on its coherent areas.
 
@@ -369,6 +380,8 @@ def from_andes(
         The ``.dyr`` file of a ``.raw`` case.
     min_gap : float, optional
         Written to the model file.
+    input_weight : float
+        The design's ``R = input_weight I`` (``Q`` weights each area's angle in rad and its rate in rad/s).
 
     Returns
     -------
@@ -405,7 +418,7 @@ def from_andes(
         lin.A, lin.machine_B, net, found, delta_index=lin.delta_index, omega_index=lin.omega_index,
         input_machines=lin.input_machines, state_names=lin.state_names,
         name=Path(case).stem if ("/" in case or "." in case) else case,
-        description=description, min_gap=min_gap,
+        description=description, min_gap=min_gap, input_weight=input_weight,
         info={"case": case, "machines": machines, "inputs": inputs, "damping": damping,
               "pflow_iterations": lin.pflow_iterations, "method": method},
     )
