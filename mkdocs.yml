@@ -88,6 +88,7 @@ nav:
       - Learners and exploration design: learners.md
       - Certificates: certify.md
       - Learning on a real plant: real-plants.md
+      - Power systems: power.md
       - Clustered networks: networks.md
       - Output feedback: output.md
       - Gap studies and Dask: gap.md
@@ -111,6 +112,7 @@ nav:
       - sptoolbox.learn: api/learn.md
       - sptoolbox.certify: api/certify.md
       - sptoolbox.study: api/study.md
+      - sptoolbox.power: api/power.md
       - sptoolbox.experiment: api/experiment.md
       - sptoolbox.paper: api/paper.md
       - sptoolbox.report: api/report.md
