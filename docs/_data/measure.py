@@ -463,7 +463,6 @@ def _power() -> dict[str, str]:
     import warnings
 
     from sptoolbox.power import from_andes
-    from sptoolbox.power._plant import slow_model_blockers
 
     out: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -499,14 +498,12 @@ def _power() -> dict[str, str]:
         out["kf_max_re"] = f"{np.max(np.linalg.eigvals(full.closed_loop(K)).real):.3f}"
         _, errors = run("import-andes", "kundur", "--machines", "full", "--out", "full.json", cwd=folder)
         out["kf_error"] = errors[-1]
-        out["kf_blockers"] = slow_model_blockers(full)
         # NPCC: two areas found, a weak split accepted from min_gap 1.3.
         _, errors = run("import-andes", "npcc", "--areas", "2", "--out", "npcc.json", cwd=folder)
         out["n_error"] = errors[-1]
         imp, warned = run("import-andes", "npcc", "--areas", "2", "--min-gap", "1.3", "--out", "npcc.json",
                           cwd=folder)
         out["n_sizes"] = " and ".join(str(len(a["machines"])) for a in imp["areas"])
-        out["n_area2"] = ", ".join(imp["areas"][1]["machines"])
         out["n_coherency"] = f"{imp['coherency']['coherency']:.3f}"
         out["n_eps_spectral"] = f"{imp['coherency']['eps_spectral']:.3f}"
         out["n_eps"] = f"{imp['eps']:.3f}"
