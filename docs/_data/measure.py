@@ -477,6 +477,11 @@ def _power() -> dict[str, str]:
         out["k_zeta_open"] = f"{mode['damping_ratio']:.3f}"
         out["k_import_warning"] = warned[0] if warned else "(none)"
         learn, warned = run("learn", "kundur.json", cwd=folder)
+        (folder / "run.json").write_text(json.dumps(learn), encoding="utf-8")
+        cert, _ = run("certify", "kundur.json", "--gain", "run.json", cwd=folder)
+        out["k_cert_verdict"] = "stable" if cert["stable"] else "not stable"
+        out["k_cert_decay"] = f"{cert['decay_rate']:.3f} 1/s"
+        out["k_cert_vs_opt"] = pct(cert["suboptimality_vs_full"])
         out["k_gap"] = pct2(learn["gap"]["K_rel"])
         out["k_K_rel"] = pct2(learn["uncertainty"]["K_rel"])
         out["k_iterations"] = str(learn["iterations"])

@@ -320,6 +320,9 @@ power:
   k_J_ratio: '0.99995'
   k_K_rel: 0.013 %
   k_areas: '{GENROU_1, GENROU_2} / {GENROU_3, GENROU_4}'
+  k_cert_decay: 0.253 1/s
+  k_cert_verdict: stable
+  k_cert_vs_opt: 1.5 %
   k_coherency: '0.065'
   k_discard: 40 s
   k_eps: '0.542'
