@@ -108,6 +108,9 @@ def _case_files(case: str, andes: Any) -> tuple[str, str | None]:
         main, add = ANDES_CASES[case]
         return andes.get_case(main), (andes.get_case(add) if add else None)
     path = Path(case)
+    if path.is_dir():
+        raise ModelError(
+            f"{case} is a directory; expected an ANDES case file or one of {', '.join(sorted(ANDES_CASES))}")
     if path.suffix.lower() in (".xlsx", ".json", ".raw", ".m", ".xlsm") or os.sep in case:
         if not path.is_file():
             raise ModelError(f"no such ANDES case file: {case}")
