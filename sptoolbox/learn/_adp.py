@@ -87,9 +87,9 @@ class OffPolicyADP(Estimator):
     n_samples_ : int
         Learning intervals used.
     unknowns_ : int
-        ``r(r+1)/2 + r m``.
+        ``r(r+1)/2 + r m`` (``+ r p`` with a measured exogenous signal ``w`` of p columns).
     rank_ : int
-        Numerical rank of ``[I_sym, I_yu]``.
+        Numerical rank of ``[I_sym, I_yu]`` (``[I_sym, I_yu, I_yw]`` with ``w``).
     condition_ : float
         Condition number of the column-normalized ``[I_sym, I_yu]``.
     exploration_time_ : float
@@ -185,7 +185,7 @@ class OffPolicyADP(Estimator):
         t = np.asarray(trajectory.t, dtype=float)
         return t, getattr(trajectory, name), trajectory.u, name
 
-    def fit(self, trajectory: Any) -> OffPolicyADP:
+    def fit(self, trajectory: Any, w: Any = None) -> OffPolicyADP:
         """Learn the gain from one trajectory.
 
         Parameters
@@ -193,6 +193,11 @@ class OffPolicyADP(Estimator):
         trajectory : object
             Any object with attributes ``t`` (N,), ``u`` (N, m) and the learner's signal (``y`` of shape (N, r)
             or ``x`` of shape (N, n)); optionally ``interval`` (float or None), as a simulator sets it.
+        w : array_like of shape (N, p), optional
+            A measured exogenous signal the signal's dynamics see besides ``u``: ``y' = F y + G u + H w`` (an
+            area's electrical power output, through which the rest of the grid acts on its centre of inertia).
+            The iteration then also solves for ``H'P`` (``r p`` unknowns more) and ``K_`` is the LQR gain of
+            ``(F, G)``, ``w`` treated as a measured disturbance. Data, like the trajectory: not a parameter.
 
         Returns
         -------
@@ -208,7 +213,7 @@ class OffPolicyADP(Estimator):
         Q, R, K0 = validate_weights(self.Q, self.R, self.K0, signal.shape[1], u.shape[1], name)
 
         interval = self.interval if self.interval is not None else getattr(trajectory, "interval", None)
-        data = build_data_matrices(t, signal, u, interval=interval, discard=self.discard, signal_name=name)
+        data = build_data_matrices(t, signal, u, w=w, interval=interval, discard=self.discard, signal_name=name)
         result = kleinman_offpolicy(
             data, Q, R, K0, tol=float(self.tol), max_iter=int(self.max_iter),
             raise_on_max_iter=bool(self.raise_on_max_iter),

@@ -29,7 +29,8 @@ class DataMatrices:
 
     Row ``i`` belongs to the learning interval ``[t_i, t_i + interval]``; the intervals are consecutive and do not
     overlap. The symmetric monomials are ``y_a y_b`` for ``a <= b`` in ``numpy.triu_indices(r)`` order, the
-    input products ``y_a u_j`` are ordered ``a * m + j`` (the order of ``y ⊗ u``).
+    input products ``y_a u_j`` are ordered ``a * m + j`` (the order of ``y ⊗ u``), the products with a measured
+    exogenous signal ``y_a w_i`` likewise ``a * p + i`` (``y ⊗ w``).
 
     Attributes
     ----------
@@ -39,6 +40,9 @@ class DataMatrices:
         Integral of ``y_a y_b`` over each interval.
     I_yu : ndarray of shape (n_intervals, r m)
         Integral of ``y_a u_j`` over each interval.
+    I_yw : ndarray of shape (n_intervals, r p)
+        Integral of ``y_a w_i`` over each interval, for a measured exogenous signal ``w`` of ``p`` columns
+        (``p = 0``, no columns, without one).
     interval : float
         Length of a learning interval, in seconds.
     spacing : float
@@ -52,7 +56,8 @@ class DataMatrices:
     rank : int
         Numerical rank of the column-normalized ``[I_sym, I_yu]``.
     gram : ndarray of shape (n_features, n_features)
-        ``Z'Z`` for ``Z = [delta_sym, I_sym, I_yu]``, formed once: everything the iteration needs from the data.
+        ``Z'Z`` for ``Z = [delta_sym, I_sym, I_yu, I_yw]``, formed once: everything the iteration needs from the
+        data.
     condition : float
         Its 2-norm condition number (``inf`` when rank-deficient). For well-conditioned data (full rank proven by a
         Cholesky factorization of the normalized Gram matrix with reciprocal condition above 1e-12) it is computed
@@ -61,6 +66,8 @@ class DataMatrices:
         Full rank with a condition number below about 1e6 (decided when the matrices are built).
     n_signal, n_inputs : int
         Signal columns ``r`` and input columns ``m``.
+    n_exogenous : int
+        Columns ``p`` of the measured exogenous signal (0 without one).
     signal_name : str
         Name of the signal used in messages (``"y"`` for the slow state, ``"x"`` for the full state).
     """
@@ -81,14 +88,18 @@ class DataMatrices:
     gram: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
     well_conditioned: bool = True
     _condition: float | None = field(default=None, repr=False)
+    I_yw: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    n_exogenous: int = 0
 
     def __post_init__(self) -> None:
+        if self.I_yw is None:  # no exogenous signal: zero columns, so Z and its Gram matrix are as without one
+            object.__setattr__(self, "I_yw", np.zeros((self.delta_sym.shape[0], 0)))
         if self.gram is None:
             object.__setattr__(self, "gram", _gram(self.Z))
 
     @property
     def condition(self) -> float:
-        """2-norm condition number of the column-normalized ``[I_sym, I_yu]`` (computed once, on demand)."""
+        """2-norm condition number of the column-normalized ``[I_sym, I_yu, I_yw]`` (computed once, on demand)."""
         if self._condition is None:
             s = self.n_sym
             cond = _gram_condition(self.gram[s:, s:])
@@ -109,13 +120,13 @@ class DataMatrices:
 
     @property
     def unknowns(self) -> int:
-        """Unknowns per Kleinman iteration: ``r(r+1)/2 + r m``."""
-        return self.n_sym + self.I_yu.shape[1]
+        """Unknowns per Kleinman iteration: ``r(r+1)/2 + r m + r p``."""
+        return self.n_sym + self.I_yu.shape[1] + self.I_yw.shape[1]
 
     @property
     def n_features(self) -> int:
-        """Columns of :attr:`Z`: ``r(r+1) + r m``."""
-        return 2 * self.n_sym + self.I_yu.shape[1]
+        """Columns of :attr:`Z`: ``r(r+1) + r m + r p``."""
+        return 2 * self.n_sym + self.I_yu.shape[1] + self.I_yw.shape[1]
 
     @property
     def exploration_time(self) -> float:
@@ -124,8 +135,8 @@ class DataMatrices:
 
     @property
     def Z(self) -> np.ndarray:
-        """The data-dependent block ``[delta_sym, I_sym, I_yu]``, of shape (n_intervals, n_features)."""
-        return np.hstack([self.delta_sym, self.I_sym, self.I_yu])
+        """The data-dependent block ``[delta_sym, I_sym, I_yu, I_yw]``, of shape (n_intervals, n_features)."""
+        return np.hstack([self.delta_sym, self.I_sym, self.I_yu, self.I_yw])
 
 
 def as_signal(values: object, name: str, n_rows: int | None = None) -> np.ndarray:
@@ -327,6 +338,7 @@ def build_data_matrices(
     y: object,
     u: object,
     *,
+    w: object = None,
     interval: float | None = None,
     discard: float = 0.0,
     signal_name: str = "y",
@@ -348,6 +360,10 @@ def build_data_matrices(
         The fed-back signal (slow state, full state, estimate...). A 1-D array is one column.
     u : array_like of shape (N, m)
         The input actually applied, exploration included. A 1-D array is one column.
+    w : array_like of shape (N, p), optional
+        A measured exogenous signal the data follow besides ``u`` (``y' = F y + G u + H w``: an area's tie-line
+        power, say); its products ``∫ y ⊗ w`` become :attr:`DataMatrices.I_yw` and the iteration solves for
+        ``H'P`` too. A 1-D array is one column. Default: none.
     interval : float, optional
         Learning interval ``T`` in seconds; an integer multiple of the sample spacing. Default: the spacing.
     discard : float, default 0.0
@@ -369,7 +385,8 @@ def build_data_matrices(
         spacing, a discard window leaving no complete interval, or a record whose norm grows by orders of
         magnitude (destabilizing behaviour policy).
     RankError
-        Fewer intervals than unknowns ``r(r+1)/2 + r m``, or ``[I_sym, I_yu]`` numerically rank-deficient.
+        Fewer intervals than unknowns ``r(r+1)/2 + r m (+ r p)``, or ``[I_sym, I_yu (, I_yw)]`` numerically
+        rank-deficient.
 
     Examples
     --------
@@ -386,7 +403,9 @@ def build_data_matrices(
     n = t_arr.size
     ys = as_signal(y, signal_name, n)
     us = as_signal(u, "u", n)
+    ws = None if w is None else as_signal(w, "w", n)
     r, m = ys.shape[1], us.shape[1]
+    p = 0 if ws is None else ws.shape[1]
 
     if interval is None:
         interval = h
@@ -425,11 +444,13 @@ def build_data_matrices(
         )
 
     n_sym = r * (r + 1) // 2
-    unknowns = n_sym + r * m
+    unknowns = n_sym + r * m + r * p
     if check_rank and n_int < unknowns:
+        count = (f"r(r+1)/2 + r m = {n_sym} + {r * m}" if p == 0 else
+                 f"r(r+1)/2 + r m + r p = {n_sym} + {r * m} + {r * p}")
         raise RankError(
             f"rank condition fails: {n_int} learning interval(s) of {interval:g} s after the discard window, "
-            f"but {unknowns} unknowns (r(r+1)/2 + r m = {n_sym} + {r * m}) need at least {unknowns}; record at "
+            f"but {unknowns} unknowns ({count}) need at least {unknowns}; record at "
             f"least {unknowns * interval + discard:g} s of data or shorten the interval"
         )
 
@@ -445,10 +466,13 @@ def build_data_matrices(
     I_full = yw @ y_win  # (n_int, r, r): ∫ y y'
     I_sym = I_full[:, iu, ju]
     I_yu = (yw @ us[window]).reshape(n_int, r * m)  # ∫ y u', flattened row-major = y ⊗ u order
+    # ∫ y w', in the y ⊗ w order; without w no columns at all, so Z (and everything after) is as before.
+    I_yw = np.zeros((n_int, 0)) if ws is None else (yw @ ws[window]).reshape(n_int, r * p)
 
-    # Z = [delta_sym, I_sym, I_yu] laid out column-major once, for the rank-k update of its Gram matrix.
-    Z = np.empty((n_int, 2 * n_sym + r * m), order="F")
-    Z[:, :n_sym], Z[:, n_sym : 2 * n_sym], Z[:, 2 * n_sym :] = delta_sym, I_sym, I_yu
+    # Z = [delta_sym, I_sym, I_yu, I_yw] laid out column-major once, for the rank-k update of its Gram matrix.
+    Z = np.empty((n_int, 2 * n_sym + r * m + r * p), order="F")
+    Z[:, :n_sym], Z[:, n_sym : 2 * n_sym] = delta_sym, I_sym
+    Z[:, 2 * n_sym : 2 * n_sym + r * m], Z[:, 2 * n_sym + r * m :] = I_yu, I_yw
     _check_magnitude(Z[:, n_sym:], ys, us, signal_name)
     gram = _gram(Z)
     if Z.shape[0] >= Z.shape[1] - n_sym and _full_rank_by_cholesky(gram[n_sym:, n_sym:]):
@@ -461,7 +485,12 @@ def build_data_matrices(
         used = slice(i0, ends[-1] + 1)
         band = _bandwidth(us[used], h)
         span_dims = band * duration / np.pi
-        if _is_linear_feedback(ys[used], us[used]):
+        if ws is not None and _is_linear_feedback(ys[used], ws[used]):
+            hint = (
+                f"w is a fixed linear function of {signal_name}: it carries nothing the signal does not, and its "
+                f"products duplicate those of {signal_name}; learn without w"
+            )
+        elif _is_linear_feedback(ys[used], us[used]):
             hint = (
                 f"u is a fixed linear function of {signal_name} (no exploration signal): add a persistently "
                 f"exciting exploration e(t) to the input"
@@ -482,11 +511,12 @@ def build_data_matrices(
                 f"{signal_name} direction is not excited independently; check every input carries exploration"
             )
         raise RankError(
-            f"rank condition fails: [I_sym, I_yu] has numerical rank {rank} of the {unknowns} needed "
+            f"rank condition fails: [I_sym, I_yu{', I_yw' if p else ''}] has numerical rank {rank} of the "
+            f"{unknowns} needed "
             f"({n_int} intervals, {duration:g} s of data); {hint} (see docs/theory/algorithm-1.md#rank)"
         )
 
-    arrays = [np.ascontiguousarray(a) for a in (delta_sym, I_sym, I_yu)]
+    arrays = [np.ascontiguousarray(a) for a in (delta_sym, I_sym, I_yu, I_yw)]
     for a in arrays:
         a.setflags(write=False)
     return DataMatrices(
@@ -506,4 +536,6 @@ def build_data_matrices(
         n_inputs=m,
         gram=gram,
         signal_name=signal_name,
+        I_yw=arrays[3],
+        n_exogenous=p,
     )

@@ -18,6 +18,14 @@ matrix ``G = Z'Z`` is formed once, and every iteration solves the normal equatio
 number of samples. When they are too ill-conditioned to trust (reciprocal condition below 1e-12, i.e.
 ``cond(Theta_k)`` above about 1e6) the iteration falls back to a least-squares solve on the triangular factor
 of ``Z`` (``||Z v|| = ||R_Z v||``), which also decides the numerical rank.
+
+A measured exogenous signal. When the data follow ``y' = F y + G u + H w`` with ``w`` measured (an area's
+electrical power output: the other areas act on it through the tie line, and the area measures the result),
+the derivative gains ``2 w' H'P_k y``, so the unknowns gain ``vec L_k`` with ``L_k = H'P_k`` (``r p`` more) and
+the data the columns ``I_yw = ∫ y ⊗ w`` (``Z = [delta_sym, I_sym, I_yu, I_yw]``). ``P_k`` is then the cost of
+``K_k`` on ``(F, G)`` and ``K_(k+1) = R^-1 G'P_k``: the iteration converges to the LQR gain of ``(F, G)``, the
+exogenous signal treated as a measured disturbance; ``L`` is solved for and set aside. Without ``w`` there are
+no such columns and every number is as before.
 """
 
 from __future__ import annotations
@@ -105,6 +113,9 @@ class KleinmanResult:
         ``r(r+1)/2 + r m``.
     factor_shape : tuple of int
         Shape of the Gram matrix ``Z'Z`` of the data block, formed once: (n_features, n_features).
+    L : ndarray of shape (p, r) or None
+        With a measured exogenous signal ``w`` (p columns): the last ``L_k = H'P_k``, the coefficient of
+        ``2 w' L y`` in the derivative of ``y'P_k y``; None without one.
     """
 
     K: np.ndarray
@@ -113,6 +124,7 @@ class KleinmanResult:
     converged: bool = False
     unknowns: int = 0
     factor_shape: tuple[int, int] = (0, 0)
+    L: np.ndarray | None = None
 
     @property
     def n_iter(self) -> int:
@@ -201,7 +213,10 @@ def kleinman_offpolicy(
     ``delta·vech-coeffs(P_k) - 2 ∫ (u + K_k y)' R K_(k+1) y = -∫ y'(Q + K_k' R K_k) y`` for the symmetric
     ``P_k`` and the gain ``K_(k+1)``. The Gram matrix of the data block ``Z = [delta_sym, I_sym, I_yu]`` is formed
     once; each iteration then solves normal equations of size (unknowns, unknowns), independent of the number of
-    samples (with a QR least-squares fallback for ill-conditioned iterations).
+    samples (with a QR least-squares fallback for ill-conditioned iterations). Data built with a measured
+    exogenous signal ``w`` (``data.n_exogenous = p > 0``) add ``- 2 ∫ w' L_k y`` to the left side and
+    ``L_k = H'P_k`` (p, r) to the unknowns (module docstring): the gain is then the LQR gain of ``(F, G)`` in
+    ``y' = F y + G u + H w``.
 
     Parameters
     ----------
@@ -232,7 +247,8 @@ def kleinman_offpolicy(
     Returns
     -------
     KleinmanResult
-        Final ``K``, ``P``, the per-iteration history and the convergence flag.
+        Final ``K``, ``P``, the per-iteration history and the convergence flag (and ``L`` with an exogenous
+        signal).
 
     Raises
     ------
@@ -252,7 +268,8 @@ def kleinman_offpolicy(
         raise ValueError(f"need tol > 0 and max_iter >= 1; got tol={tol!r}, max_iter={max_iter!r}")
 
     s, rm = data.n_sym, r * m
-    unknowns = s + rm
+    rp = r * data.n_exogenous  # 0 without a measured exogenous signal: then no block below has its columns
+    unknowns = s + rm + rp
     iu, ju = np.triu_indices(r)
     idx = _vech_index(r)
     offdiag = iu != ju
@@ -270,12 +287,21 @@ def kleinman_offpolicy(
     if not normal_ok:
         G = np.zeros_like(G)  # never used for a solve, only keeps the block arithmetic below free of inf
     sl_D, sl_S, sl_U = slice(0, s), slice(s, 2 * s), slice(2 * s, 2 * s + rm)
+    sl_W = slice(2 * s + rm, 2 * s + rm + rp)
+    th_K, th_L = slice(s, s + rm), slice(s + rm, unknowns)  # K_(k+1) and L_k in theta
     G_DD = G[sl_D, sl_D] * np.outer(c_off, c_off)
     G_DS = G[sl_D, sl_S] * c_off[:, None]
     G_DE = _times_kron_R(G[sl_D, sl_U], R) * c_off[:, None]
     G_SS = G[sl_S, sl_S]
     G_SE = _times_kron_R(G[sl_S, sl_U], R)
     G_EE = _times_kron_R(_times_kron_R(G[sl_U, sl_U], R).T, R)  # (I ⊗ R)' G_UU (I ⊗ R), R symmetric
+    if rp:
+        # The L columns of Theta_k are -2 I_yw whatever K_k: their blocks of the normal matrix, except the one
+        # with K_(k+1) (through C_K), are fixed.
+        G_SW = G[sl_S, sl_W]
+        N13 = -2.0 * G[sl_D, sl_W] * c_off[:, None]
+        G_EW = _times_kron_R(G[sl_U, sl_W].T, R).T  # (I ⊗ R)' G_UW, (rm, rp)
+        N33 = 4.0 * G[sl_W, sl_W]
     system_shape = (unknowns, unknowns)
     fallback: dict[str, np.ndarray] = {}
 
@@ -295,15 +321,21 @@ def kleinman_offpolicy(
         # The normal matrix is assembled in one buffer (the solve overwrites it with its factor).
         N = np.empty(system_shape)
         N[:s, :s] = G_DD
-        N[:s, s:] = N12
-        N[s:, :s] = N12.T
-        N22 = N[s:, s:]
+        N[:s, th_K] = N12
+        N[th_K, :s] = N12.T
+        N22 = N[th_K, th_K]
         np.add(_coupling_adjoint(KR, GSS_C, idx), G_EE, out=N22)
         N22 += CtGSE
         N22 += CtGSE.T
         N22 *= 4.0
         GSS_q = G_SS @ q
         rhs = np.concatenate([-(G_DS @ q), 2.0 * (_coupling_adjoint(KR, GSS_q[:, None], idx)[:, 0] + G_SE.T @ q)])
+        if rp:
+            N23 = 4.0 * (_coupling_adjoint(KR, G_SW, idx) + G_EW)
+            N[:s, th_L], N[th_L, :s] = N13, N13.T
+            N[th_K, th_L], N[th_L, th_K] = N23, N23.T
+            N[th_L, th_L] = N33
+            rhs = np.concatenate([rhs, 2.0 * (G_SW.T @ q)])
 
         theta = _solve_normal(N, rhs) if normal_ok else None
         if theta is None:
@@ -311,12 +343,14 @@ def kleinman_offpolicy(
             theta = _solve_qr(data, fallback, C_K, np.kron(np.eye(r), R), q, c_off, k, unknowns)
         # The residual from the data themselves (three matrix-vector products): through the Gram blocks it
         # would cancel to round-off exactly when it is small, which is when it is worth reporting.
-        X = theta[s:].reshape((m, r), order="F")
+        X = theta[th_K].reshape((m, r), order="F")
         res_vec = (
             data.delta_sym @ (c_off * theta[:s])
             + data.I_sym @ (q - 2.0 * _sym_coefficients(KR @ X, iu, ju))
             - 2.0 * data.I_yu @ (R @ X).ravel(order="F")
         )
+        if rp:
+            res_vec -= 2.0 * (data.I_yw @ theta[th_L])
         residual = _norm(res_vec)
         # ||Phi_k|| from the data too, not as sqrt(q' G_SS q): the Gram entries (squares of squares of the signal)
         # underflow to 0 or overflow to inf long before the data do, and the relative residual would be NaN.
@@ -325,7 +359,7 @@ def kleinman_offpolicy(
         P = np.zeros((r, r))
         P[iu, ju] = theta[:s]
         P[ju, iu] = theta[:s]
-        K_next = theta[s:].reshape((m, r), order="F")
+        K_next = theta[th_K].reshape((m, r), order="F")
         if not (np.all(np.isfinite(P)) and np.all(np.isfinite(K_next))):
             raise ConvergenceError(f"iteration {k}: non-finite P_{k} or K_{k + 1}; the iteration diverged", history)
 
@@ -399,6 +433,7 @@ def kleinman_offpolicy(
         converged=converged,
         unknowns=unknowns,
         factor_shape=G.shape,
+        L=theta[th_L].reshape((data.n_exogenous, r), order="F") if rp else None,
     )
 
 
@@ -459,8 +494,9 @@ def _solve_qr(
             1] else Z
     R_Z = cache["R_Z"]
     s = c_off.size
-    R_D, R_S, R_U = R_Z[:, :s] * c_off, R_Z[:, s : 2 * s], R_Z[:, 2 * s :]
-    A = np.hstack([R_D, -2.0 * (R_S @ C_K + R_U @ E)])
+    rm = E.shape[0]
+    R_D, R_S, R_U = R_Z[:, :s] * c_off, R_Z[:, s : 2 * s], R_Z[:, 2 * s : 2 * s + rm]
+    A = np.hstack([R_D, -2.0 * (R_S @ C_K + R_U @ E), -2.0 * R_Z[:, 2 * s + rm :]])  # L_k's columns: -2 I_yw
     b = -(R_S @ q)
     peak = np.max(np.abs(A), axis=0, initial=0.0)
     peak[peak == 0] = 1.0

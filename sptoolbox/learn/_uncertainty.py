@@ -90,7 +90,8 @@ def _without_block(data: DataMatrices, lo: int, hi: int) -> DataMatrices:
     block = data.Z[lo:hi]
     gram = data.gram - _gram(block)
     return dataclasses.replace(
-        data, delta_sym=data.delta_sym[keep], I_sym=data.I_sym[keep], I_yu=data.I_yu[keep], gram=gram,
+        data, delta_sym=data.delta_sym[keep], I_sym=data.I_sym[keep], I_yu=data.I_yu[keep], I_yw=data.I_yw[keep],
+        gram=gram,
         _condition=None,
     )
 
