@@ -7,6 +7,13 @@ A power-system import (``sptoolbox import-andes``) writes one table per coherent
     machines = ["GENROU_1", "GENROU_2"]   # informative: the machines the area's input reaches
     slow = [0, 1]                         # rows of T measured by the area's coordinator (0-based)
     inputs = [0]                          # columns of B the area's coordinator drives (0-based)
+    power = [...]                         # optional: n floats, a row on x
+
+``power`` (optional) is the area's electrical power output deviation ``w_a = power . x`` (the sum of its
+machines' ``Delta Pe_i``), measured by the area's own PMUs: the rest of the grid acts on the area's centre of
+inertia through it (``M_a omega_a' = u_a - w_a - D_a omega_a`` for the swing model), so an area that measures it
+has a model of its own in ``(y_a, u_a, w_a)``. It is a row on the full state, like a row of ``T``, for the
+simulation to record; a learner sees only the recorded signal.
 
 The ``slow`` rows and the ``inputs`` of the areas must each partition their range: the decentralized design
 learns one gain block per area, on the area's own slow states and inputs.
@@ -14,6 +21,7 @@ learns one gain block per area, on the area's own slow states and inputs.
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 from ..errors import ModelFileError
@@ -22,12 +30,17 @@ __all__ = ["Area", "check_areas"]
 
 
 class Area(NamedTuple):
-    """One area of a model file: its name, machines, slow-state rows and input columns (0-based)."""
+    """One area of a model file: its name, machines, slow-state rows and input columns (0-based).
+
+    ``power`` (n floats, or None when the file has none) is the row on the full state ``x`` giving the area's
+    electrical power output deviation ``w_a = power . x``.
+    """
 
     name: str
     machines: tuple[str, ...]
     slow: tuple[int, ...]
     inputs: tuple[int, ...]
+    power: tuple[float, ...] | None = None
 
 
 def _indices(value: Any, key: str, where: str) -> tuple[int, ...]:
@@ -38,9 +51,31 @@ def _indices(value: Any, key: str, where: str) -> tuple[int, ...]:
     return tuple(int(i) for i in value)
 
 
-def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str) -> tuple[Area, ...]:
-    """The ``areas`` key checked: a list of tables ``{name, machines, slow, inputs}`` partitioning slow states
-    (``0 .. n_slow - 1``) and inputs (``0 .. n_inputs - 1``).
+def _finite(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _power_row(value: Any, n_states: int | None, where: str) -> tuple[float, ...]:
+    """An area's ``power`` row: ``n_states`` finite numbers (a row on ``x``)."""
+    if isinstance(value, list | tuple) and value and all(_finite(v) for v in value) and (
+            n_states is None or len(value) == n_states):
+        return tuple(float(v) for v in value)
+    size = "n" if n_states is None else str(n_states)
+    if not isinstance(value, list | tuple):
+        found = repr(value)
+    else:
+        bad = [v for v in value if not _finite(v)]
+        found = f"{len(value)} entries" + (f", one of them {bad[0]!r}" if bad else "")
+    raise ModelFileError(
+        f"{where}: power must be a list of {size} finite numbers (a row on the state x, w_a = power . x); found {found}"
+    )
+
+
+def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str,
+                n_states: int | None = None) -> tuple[Area, ...]:
+    """The ``areas`` key checked: a list of tables ``{name, machines, slow, inputs, power}`` partitioning slow
+    states (``0 .. n_slow - 1``) and inputs (``0 .. n_inputs - 1``); ``power``, when given, ``n_states`` finite
+    numbers.
 
     Raises
     ------
@@ -56,12 +91,12 @@ def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str) -> tuple
         where = f"{source}: areas[{k}]"
         if not isinstance(raw, dict):
             raise ModelFileError(f"{where} must be a table with keys name, machines, slow, inputs")
-        unknown = sorted(set(raw) - {"name", "machines", "slow", "inputs"})
+        unknown = sorted(set(raw) - {"name", "machines", "slow", "inputs", "power"})
         missing = sorted({"slow", "inputs"} - set(raw))
         if unknown or missing:
             raise ModelFileError(
                 f"{where}: " + (f"unknown key {unknown[0]!r}" if unknown else f"missing key {missing[0]!r}")
-                + "; expected name, machines (optional), slow, inputs"
+                + "; expected name, machines (optional), slow, inputs, power (optional)"
             )
         name = raw.get("name", f"area{k + 1}")
         machines = raw.get("machines", [])
@@ -69,8 +104,9 @@ def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str) -> tuple
             raise ModelFileError(f"{where}: name must be a non-empty string; found {name!r}")
         if not isinstance(machines, list | tuple) or not all(isinstance(s, str) and s for s in machines):
             raise ModelFileError(f"{where}: machines must be a list of machine names (strings); found {machines!r}")
+        power = _power_row(raw["power"], n_states, where) if "power" in raw else None
         out.append(Area(name, tuple(machines), _indices(raw["slow"], "slow", where),
-                        _indices(raw["inputs"], "inputs", where)))
+                        _indices(raw["inputs"], "inputs", where), power))
     for key, size, what in (("slow", n_slow, "slow states (rows of T)"), ("inputs", n_inputs, "inputs")):
         flat = sorted(i for a in out for i in getattr(a, key))
         if flat != list(range(size)):

@@ -181,7 +181,8 @@ def _area_table(data: dict[str, Any], system: SingularlyPerturbedSystem, source:
         return {}
     if "T" not in data:
         raise ModelFileError(f"{source}: areas needs T: each area's slow states are rows of T")
-    return {"areas": check_areas(data["areas"], n_slow=system.n_slow, n_inputs=system.n_inputs, source=source)}
+    return {"areas": check_areas(data["areas"], n_slow=system.n_slow, n_inputs=system.n_inputs, source=source,
+                                 n_states=system.n_states)}
 
 
 def _names(data: dict[str, Any], system: SingularlyPerturbedSystem, source: str) -> dict[str, Any]:

@@ -92,6 +92,27 @@ class PowerPlant:
         """Number of areas r."""
         return len(self.area_machines)
 
+    def area_power(self) -> np.ndarray:
+        """Each area's electrical power output deviation as rows on ``x``: ``w_a = power[a] @ x``.
+
+        From the swing rows ``M_i omega_i' = -Delta Pe_i - D_i omega_i + u_i``: ``Delta Pe_i = -(M_i A[omega_i, :]
+        + D_i e_(omega_i)) x`` (the input excluded), summed over all the area's machines (with an input or not).
+        Then ``M_a omega_a' = u_a - w_a - sum_i D_i omega_i``, i.e. ``- D_a omega_a`` when ``D_i / M_i`` is the
+        same in the area (the import's ``D = 0.5 M``): the area's centre of inertia follows a model of its own in
+        its angle, speed, input and ``w_a``, the tie line's pull being measured in ``w_a``.
+
+        Returns
+        -------
+        ndarray of shape (r, N)
+        """
+        rows = np.zeros((self.n_areas, self.A.shape[0]))
+        for a, members in enumerate(self.area_machines):
+            for i in members:
+                w = int(self.omega_index[i])
+                rows[a] -= self.M[i] * self.A[w]
+                rows[a, w] -= self.network.D[i]
+        return rows
+
     def to_dict(self) -> dict[str, Any]:
         """The model-file form (``kind = "lti"``; see docs/models.md#areas for ``areas``)."""
         out: dict[str, Any] = {
@@ -108,9 +129,13 @@ class PowerPlant:
         if self.min_gap is not None:
             out["min_gap"] = float(self.min_gap)
         out["design"] = {"Q": self.Q.tolist(), "R": self.R.tolist(), "K0": self.K0.tolist()}
+        # Each area's electrical power output (a local PMU measurement) as a row on x: with it an area's own
+        # signals follow a model of their own (area_power), so a decentralized design can learn from them.
+        power = self.area_power() if self.omega_index.size else None
         out["areas"] = [
             {"name": f"area{a + 1}", "machines": [self.machine_names[i] for i in members],
-             "slow": [2 * a, 2 * a + 1], "inputs": [a]}
+             "slow": [2 * a, 2 * a + 1], "inputs": [a],
+             **({} if power is None else {"power": power[a].tolist()})}
             for a, members in enumerate(self.area_machines)
         ]
         return out

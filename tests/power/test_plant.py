@@ -94,3 +94,50 @@ def test_areas_need_T(two_area):
         warnings.simplefilter("ignore", WeakSeparationWarning)
         with pytest.raises(ModelFileError, match="areas needs T"):
             parse_model(data, source="g.json")
+
+
+def test_area_power_rows_make_each_area_model_exact(two_area, tmp_path):
+    """power_a = -sum_i (M_i A[omega_i] + D_i e_omega_i): T_a A is exactly a combination of T_a and power_a, with
+    M_a omega_a' = u_a - w_a - D_a omega_a (D_i / M_i uniform in the area)."""
+    net = two_area()
+    p = plant_of(net)
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps(p.to_dict()))
+    plant = load_model(path)
+    rows = p.area_power()
+    assert rows.shape == (2, 8)
+    for a, area in enumerate(plant.areas):
+        assert area.power == tuple(rows[a])
+        Ta = p.T[list(area.slow)]
+        Z = np.vstack([Ta, rows[a]])
+        coef, *_ = np.linalg.lstsq(Z.T, (Ta @ p.A).T, rcond=None)
+        assert np.linalg.norm(Z.T @ coef - (Ta @ p.A).T) <= 1e-12 * np.linalg.norm(Ta @ p.A)
+        M_a = net.M[list(p.area_machines[a])].sum()
+        assert coef.T[1, 2] == pytest.approx(-1.0 / M_a, rel=1e-12)  # omega_a' = ... - w_a / M_a
+        assert (Ta @ p.B)[1].tolist() == pytest.approx([1.0 / M_a if k == a else 0.0 for k in range(2)])
+    # The machines' powers add up to zero over the grid for a lossless network: what one area exports, the other
+    # imports (the angle columns of the two rows cancel).
+    np.testing.assert_allclose(rows[:, p.delta_index].sum(axis=0), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("power", "match"),
+    [
+        ([0.0] * 7, r"areas\[0\]: power must be a list of 8 finite numbers .* found 7 entries"),
+        ([0.0] * 7 + [float("nan")], r"power must be a list of 8 finite numbers .* found 8 entries, one of them nan"),
+        ([0.0] * 7 + [True], "one of them True"),
+        ("w", r"found 'w'"),
+    ],
+)
+def test_bad_power_row(two_area, power, match):
+    data = plant_of(two_area()).to_dict()
+    data["areas"][0]["power"] = power
+    with pytest.raises(ModelFileError, match=match):
+        parse_model(data, source="g.json")
+
+
+def test_areas_without_power_still_read(two_area):
+    data = plant_of(two_area()).to_dict()
+    for a in data["areas"]:
+        del a["power"]
+    assert all(a.power is None for a in parse_model(data, source="g.json").areas)
