@@ -232,7 +232,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     rows += gain("learned K", data["K"])
     for a in areas or []:
         rows.append((f"  area {a['name']}", f"K = {fmt_matrix(a['K'])} on y rows {a['slow']}, inputs {a['inputs']}: "
-                     f"{a['iterations']} iterations ({'converged' if a['converged'] else 'NOT converged'})"))
+                     f"{a['iterations']} iterations ({'converged' if a['converged'] else 'NOT converged'}); "
+                     f"measures {', '.join(a['measures'])}"))
     u = data.get("uncertainty")
     if u is not None:
         flag = "" if not u["failed"] and u["K_rel"] != "inf" and u["K_rel"] <= u["threshold"] else "  <- see warning"
@@ -240,8 +241,11 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                      f"{_fmt(100 * u['K_rel'] if u['K_rel'] != 'inf' else 'inf', '.2g')} % (block jackknife over "
                      f"{u['n_blocks']} blocks){flag}"))
     if run.reference_K is not None:
+        # An area run's reference says what it is on its own row (the sentence would widen the whole table).
+        label = "reference K" if areas is not None else f"reference K ({data['reference']['what']})"
         rows += [
-            *gain(f"reference K ({data['reference']['what']})", data["reference"]["K"]),
+            *([("reference", data["reference"]["what"])] if areas is not None else []),
+            *gain(label, data["reference"]["K"]),
             ("||K - K_ref|| / ||K_ref||", f"{data['gap']['K_rel']:.3g}"),
             ("J on full plant (learned / ref)", f"{_fmt(data['J_on_full'])} / {_fmt(data['reference']['J_on_full'])}"
              + (f" ({data['J_convention']})" if data.get("J_convention") else "")),
@@ -253,6 +257,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             rows.append(("best block-diagonal gain", f"{fmt_matrix(st['K'])}: J {_fmt(st['J'])}, gap "
                          f"{st['K_rel']:.3g} (L-BFGS-B on the full-plant cost)" if st["K"] is not None
                          else f"not found ({st['status']})"))
+            if "blocks_of_Kbar" in ref:
+                rows.append(("blocks of Kbar", f"J {_fmt(ref['blocks_of_Kbar']['J_on_full'])} (Kbar's per-area "
+                             "blocks)"))
             rows.append(("centralized Kbar (not decentral)", f"J {_fmt(ref['centralized']['J_on_full'])} (every input "
                          "sees every slow state)"))
         elif "structured" in ref and ref["structured"]["K_rel"] is not None:

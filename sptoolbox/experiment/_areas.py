@@ -10,12 +10,21 @@ the learners get the trajectory's columns and the weights, never the model.
 An area's own signals follow an LTI model of their own only when the other areas barely act on it: a strong
 coupling through states the area does not measure (a tie line between two coherent areas, say) leaves its data
 far from any model in ``(y_a, u_a)``, and the area's iteration then fails (its first ``P_0`` indefinite).
+
+Unless the area measures that coupling. When every area of the file has a ``power`` row (its electrical power
+output ``w_a = power_a . x``, a local PMU measurement; the power import writes it), the simulation records
+``w_a`` too and area ``a``'s learner gets it as a measured exogenous signal: ``M_a omega_a' = u_a - w_a -
+D_a omega_a`` is a model of the area's own, ``y_a' = F_a y_a + G_a u_a + H_a w_a``, and the learned ``K_a`` is
+the LQR gain of ``(F_a, G_a)`` with the area's weights (the tie flow a measured disturbance, as in AGC). The
+model-based reference is then that per-area LQR (:func:`area_models`), besides the best block-diagonal gain and
+the centralized Kbar.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,10 +42,85 @@ from ._sp import SP_SPECS, judge_sp
 from ._spec import LearnerSpec, Setup
 from ._steps import closed_loop_margin, require_stabilizing
 
-__all__ = ["AREA_SPECS", "AreaLearners", "area_coupling", "area_mask", "best_area_gain", "judge_areas"]
+__all__ = ["AREA_SPECS", "AreaLearners", "AreaTrajectory", "area_coupling", "area_mask", "area_models",
+           "best_area_gain", "judge_areas", "measures_power"]
 
 #: What ``reference.K`` of a decentralized area run is (``reference.what`` of ``learn --json``).
 AREA_REFERENCE_WHAT = "per-area diagonal blocks of Kbar"
+#: ... when every area measures its electrical power output.
+AREA_POWER_REFERENCE_WHAT = "per-area LQR of each area's own model, tie flow as a measured disturbance"
+#: Above this relative residual an area's power row does not make its model its own (warned; ~1e-15 when exact).
+AREA_MODEL_WARN = 1e-6
+
+
+def measures_power(areas: Sequence[Any] | None) -> bool:
+    """Whether every area has a ``power`` row (then each area's learner gets its measured power output)."""
+    return bool(areas) and all(getattr(a, "power", None) is not None for a in areas)
+
+
+@dataclass(frozen=True, eq=False)
+class AreaTrajectory(Trajectory):
+    """A simulated record with each area's measured electrical power output.
+
+    Attributes
+    ----------
+    w : ndarray of shape (n_samples, n_areas)
+        Column ``a``: ``w_a = power_a . x`` along the trajectory (what area ``a``'s PMUs read).
+    """
+
+    w: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.w is not None:
+            w = np.array(self.w, dtype=float)
+            if w.ndim != 2 or w.shape[0] != self.t.shape[0]:
+                raise ModelError(f"w must have shape ({self.t.shape[0]}, n_areas); got {w.shape}")
+            w.setflags(write=False)
+            object.__setattr__(self, "w", w)
+
+
+def area_models(plant: Plant) -> list[dict[str, Any]]:
+    """Each area's own model from its rows of ``T`` and its ``power`` row: ``y_a' = F_a y_a + G_a u_a + H_a w_a``.
+
+    ``(F_a, H_a)`` by least squares of ``T_a A`` onto the rows ``[T_a; power_a]``, ``G_a = T_a B[:, inputs_a]``;
+    the residual (relative, over ``[T_a A, T_a B]`` with the other areas' input columns counted as misfit) is about
+    round-off when the area's model is exact (the swing model with ``D_i / M_i`` uniform in the area). ``K`` is
+    the LQR gain of ``(F_a, G_a)`` with the area's blocks ``Q_a``, ``R_a`` of the design: what area ``a``'s
+    learner converges to on exact data.
+
+    Parameters
+    ----------
+    plant : Plant
+        With ``areas`` that all have ``power``.
+
+    Returns
+    -------
+    list of dict
+        Per area: ``name``, ``F`` (r_a, r_a), ``G`` (r_a, m_a), ``H`` (r_a, 1), ``residual`` (float), ``K``
+        (m_a, r_a), ``P`` (r_a, r_a).
+    """
+    s, d = plant.system, plant.design
+    full = s.full()
+    A, B, T = full.A, full.B, s.T  # on [y; z] = Tcal x
+    Q, R = np.asarray(d.Q, dtype=float), np.asarray(d.R, dtype=float)
+    Tcal = plant.transform
+    out = []
+    for a in plant.areas:
+        rows, cols = list(a.slow), list(a.inputs)
+        others = [j for j in range(B.shape[1]) if j not in cols]
+        Ta = T[rows]
+        power = np.linalg.solve(Tcal.T, np.asarray(a.power, dtype=float))  # the row on x, carried to [y; z]
+        Z = np.vstack([Ta, power[None, :]])
+        C = np.linalg.lstsq(Z.T, (Ta @ A).T, rcond=None)[0].T  # (r_a, r_a + 1)
+        misfit = np.hstack([C @ Z - Ta @ A, Ta @ B[:, others]])
+        residual = float(np.linalg.norm(misfit) / max(np.linalg.norm(np.hstack([Ta @ A, Ta @ B])), 1e-300))
+        F, H, G = C[:, : len(rows)], C[:, len(rows):], Ta @ B[:, cols]
+        Qa, Ra = Q[np.ix_(rows, rows)], R[np.ix_(cols, cols)]
+        P = sla.solve_continuous_are(F, G, Qa, Ra)
+        out.append({"name": a.name, "F": F, "G": G, "H": H, "residual": residual, "K": np.linalg.solve(Ra, G.T @ P),
+                    "P": P})
+    return out
 
 
 def area_mask(areas: Sequence[Any], m: int, r: int) -> np.ndarray:
@@ -65,6 +149,8 @@ class AreaLearners:
         Only its diagonal blocks are used (area ``a``'s initial gain is ``K0[inputs_a, slow_a]``).
     tol, max_iter, discard, interval
         As in :class:`~sptoolbox.learn.OffPolicyADP`, shared by the areas.
+    signal_names : sequence of str, optional
+        Names of the columns of ``y`` (for :meth:`summary`'s ``measures``); default ``y1 .. yr``.
 
     Attributes
     ----------
@@ -83,13 +169,23 @@ class AreaLearners:
     """
 
     def __init__(self, *, areas: Sequence[Any], Q: Any, R: Any, K0: Any, tol: float = 1e-8, max_iter: int = 50,
-                 discard: float = 0.0, interval: float | None = None) -> None:
+                 discard: float = 0.0, interval: float | None = None,
+                 signal_names: Sequence[str] | None = None) -> None:
         self.areas = areas
         self.Q, self.R, self.K0 = Q, R, K0
         self.tol, self.max_iter, self.discard, self.interval = tol, max_iter, discard, interval
+        self.signal_names = signal_names
 
-    def fit(self, trajectory: Trajectory) -> AreaLearners:
+    def fit(self, trajectory: Trajectory, w: Any = None) -> AreaLearners:
         """Learn every area's block from its own columns of ``trajectory.y`` and ``trajectory.u``.
+
+        Parameters
+        ----------
+        trajectory : Trajectory
+            ``t`` (N,), ``y`` (N, r), ``u`` (N, m).
+        w : array_like of shape (N, n_areas), optional
+            Column ``a``: area ``a``'s measured electrical power output, given to its learner as a measured
+            exogenous signal (:meth:`~sptoolbox.learn.OffPolicyADP.fit`). Default: the areas measure only ``y``.
 
         Returns
         -------
@@ -103,18 +199,22 @@ class AreaLearners:
         start = time.perf_counter()
         Q, R, K0 = (np.asarray(v, dtype=float) for v in (self.Q, self.R, self.K0))
         m, r = K0.shape
+        W = None if w is None else np.asarray(w, dtype=float)
+        if W is not None and (W.ndim != 2 or W.shape[1] != len(self.areas)):
+            raise ModelError(f"w needs one column per area ({len(self.areas)}); got shape {W.shape}")
         ests = []
-        for a in self.areas:
+        for k, a in enumerate(self.areas):
             rows, cols = list(a.slow), list(a.inputs)
             sub = Trajectory(t=trajectory.t, u=trajectory.u[:, cols], y=trajectory.y[:, rows],
                              interval=trajectory.interval)
             est = SlowStateADP(Q=Q[np.ix_(rows, rows)], R=R[np.ix_(cols, cols)], K0=K0[np.ix_(cols, rows)],
                                tol=self.tol, max_iter=self.max_iter, discard=self.discard, interval=self.interval)
             try:
-                ests.append(est.fit(sub))
+                ests.append(est.fit(sub, w=None if W is None else W[:, k : k + 1]))
             except ConvergenceError as exc:
                 raise ConvergenceError(f"area {a.name}: {str(exc).splitlines()[0]}", exc.history) from None
         self.estimators_ = ests
+        self.measures_power_ = W is not None
         self.gains_ = [e.K_ for e in ests]
         K, P = np.zeros((m, r)), np.zeros((r, r))
         for a, e in zip(self.areas, ests, strict=True):
@@ -158,11 +258,22 @@ class AreaLearners:
                                block_K_rel=tuple(max(p.block_K_rel[b] for p in parts) for b in range(n_done)),
                                failed=failed)
 
+    def measures(self, area: Any) -> list[str]:
+        """What ``area``'s learner was fed: the names of its rows of ``y`` (the area's own name dropped from
+        them), then ``"power"`` when it measured its electrical power output."""
+        names = list(self.signal_names) if self.signal_names is not None else None
+        out = []
+        for i in area.slow:
+            name = names[i] if names is not None else f"y{i + 1}"
+            out.append(name.removesuffix(f" {area.name}"))
+        return out + (["power"] if getattr(self, "measures_power_", False) else [])
+
     def summary(self) -> list[dict[str, Any]]:
-        """Per area: ``name``, ``slow``, ``inputs``, ``K``, ``iterations``, ``converged``, ``residual``."""
+        """Per area: ``name``, ``slow``, ``inputs``, ``measures``, ``K``, ``iterations``, ``converged``,
+        ``residual``."""
         return [{"name": a.name, "slow": [int(i) for i in a.slow], "inputs": [int(i) for i in a.inputs],
-                 "K": e.K_.tolist(), "iterations": int(e.n_iter_), "converged": bool(e.converged_),
-                 "residual": float(e.residual_)}
+                 "measures": self.measures(a), "K": e.K_.tolist(), "iterations": int(e.n_iter_),
+                 "converged": bool(e.converged_), "residual": float(e.residual_)}
                 for a, e in zip(self.areas, self.estimators_, strict=True)]
 
 
@@ -235,8 +346,11 @@ def best_area_gain(plant: Plant, K_start: np.ndarray, *, max_iter: int = 500) ->
 def judge_areas(plant: Plant, K: np.ndarray) -> Verdict:
     """The :class:`Verdict` of a block-diagonal area gain on the full plant.
 
-    The reference ``K`` is the block-diagonal part of Kbar (its per-area blocks), with its cost; ``extra``
-    holds ``centralized`` (Kbar itself and its cost: what the decentralized structure gives up at best),
+    The reference ``K`` is the block-diagonal part of Kbar (its per-area blocks), with its cost; when every area
+    measures its power (:func:`measures_power`) it is instead each area's LQR gain of its own model
+    (:func:`area_models`: what the areas' learners converge to), and ``extra["blocks_of_Kbar"]`` keeps Kbar's
+    blocks and their cost, ``extra["area_models"]`` each area's model residual and gain. ``extra`` also holds
+    ``centralized`` (Kbar itself and its cost: what the decentralized structure gives up at best),
     ``structured`` (the best block-diagonal gain for the full-plant cost, :func:`best_area_gain`:
     ``status``, ``K``, ``J``, ``K_rel``) and ``J_convention``.
     """
@@ -247,22 +361,43 @@ def judge_areas(plant: Plant, K: np.ndarray) -> Verdict:
     mask = area_mask(plant.areas, s.n_inputs, s.n_slow)
     central = judge_sp(plant, "slow", K)  # J_on_full and stability of u = -K y; the reference is Kbar
     Kbar = np.asarray(central.reference_K)
-    ref = np.where(mask, Kbar, 0.0)
-    J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=d.x0, S0=plant.initial_covariance)
+    blocks = np.where(mask, Kbar, 0.0)
+    J_blocks = slow_gain_cost(s, blocks, d.Q, d.R, x0=d.x0, S0=plant.initial_covariance)
+    extra: dict[str, Any] = {}
+    if measures_power(plant.areas):
+        models = area_models(plant)
+        ref = np.zeros_like(blocks)
+        for a, mdl in zip(plant.areas, models, strict=True):
+            ref[np.ix_(list(a.inputs), list(a.slow))] = mdl["K"]
+        J_ref = slow_gain_cost(s, ref, d.Q, d.R, x0=d.x0, S0=plant.initial_covariance)
+        extra["blocks_of_Kbar"] = {"K": blocks.tolist(), "J_on_full": _finite_or_none(J_blocks),
+                                   "what": AREA_REFERENCE_WHAT}
+        extra["area_models"] = [{"name": mdl["name"], "residual": mdl["residual"], "K": mdl["K"].tolist(),
+                                 "what": "least squares of T_a A onto [T_a; power_a]; K = LQR(F_a, G_a, Q_a, R_a)"}
+                                for mdl in models]
+        what = AREA_POWER_REFERENCE_WHAT
+    else:
+        ref, J_ref, what = blocks, J_blocks, AREA_REFERENCE_WHAT
     full = s.full()
     stable, max_re = closed_loop_margin(full.A - full.B @ K @ s.T)
-    start = ref if np.isfinite(J_ref) else np.where(mask, np.asarray(d.K0 if d.K0 is not None else ref), 0.0)
+    # The structured optimum starts from Kbar's blocks (whatever the reference), else from the diagonal of K0.
+    start = blocks if np.isfinite(J_blocks) else np.where(mask, np.asarray(d.K0 if d.K0 is not None else blocks),
+                                                          0.0)
     opt = best_area_gain(plant, start)
     structured = {"status": opt["status"], "K": None if opt["K"] is None else opt["K"].tolist(), "J": opt["J"],
                   "K_rel": None if opt["K"] is None else float(np.linalg.norm(K - opt["K"])
                                                                / np.linalg.norm(opt["K"])),
                   "method": opt["method"]}
-    extra = {"J_convention": plant.cost_convention, "structured": structured,
-             "centralized": {"K": Kbar.tolist(), "J_on_full": central.J_reference,
-                             "what": "Kbar (slow LQR on As, Bs), centralized: every input sees every slow state"},
-             "reference_what": AREA_REFERENCE_WHAT}
+    extra.update({"J_convention": plant.cost_convention, "structured": structured,
+                  "centralized": {"K": Kbar.tolist(), "J_on_full": central.J_reference,
+                                  "what": "Kbar (slow LQR on As, Bs), centralized: every input sees every slow state"},
+                  "reference_what": what})
     return Verdict(reference_K=ref, K_rel_gap=float(np.linalg.norm(K - ref) / np.linalg.norm(ref)),
                    J_on_full=central.J_on_full, J_reference=J_ref, stable=stable, max_real_pole=max_re, extra=extra)
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None
 
 
 # --- the pipeline steps -------------------------------------------------------------------------------------------
@@ -291,6 +426,22 @@ def _prepare(plant: Plant, settings: LearningSettings, options: dict[str, Any]) 
         require_stabilizing(full.A - full.B @ K0_blocks @ s.T, message=(
             "the diagonal blocks of K0 (the areas' initial gains) do not stabilize the full plant (max Re eig of "
             "the closed loop {margin:.4g}): give a K0 whose area blocks alone stabilize it"))
+    if measures_power(areas):
+        # Measured coupling: each area's learner has a model of its own, and Kleinman needs K0's block to
+        # stabilize that model (not only the full plant).
+        for a, mdl in zip(areas, area_models(plant), strict=True):
+            K0_a = K0_blocks[np.ix_(list(a.inputs), list(a.slow))]
+            lam = np.linalg.eigvals(mdl["F"] - mdl["G"] @ K0_a)
+            if np.max(lam.real) >= 0:
+                raise ModelError(f"area {a.name}: its block of K0 does not stabilize the area's own model (max Re "
+                                 f"eig {np.max(lam.real):.4g}); give a K0 whose area blocks stabilize each area")
+            if mdl["residual"] > AREA_MODEL_WARN:
+                warn(f"area {a.name}: its power row leaves {mdl['residual']:.3g} (relative) of T_a A unexplained: "
+                     "the area's signals follow its own model only approximately, and the learned gain may be "
+                     "off that model's LQR", WeakSeparationWarning)
+        setup.parts["areas"] = tuple(areas)
+        setup.parts["K0_blocks"] = K0_blocks
+        return setup
     mismatch, coupled, alone = area_coupling(plant)
     if mismatch > AREA_COUPLING_WARN:
         warn(
@@ -322,16 +473,31 @@ def area_coupling(plant: Plant) -> tuple[float, np.ndarray, np.ndarray]:
     return slow_mode_mismatch(alone, coupled), coupled, alone
 
 
+def _simulate(plant: Plant, setup: Setup, exploration: Any, n_record: int,
+              settings: LearningSettings) -> Trajectory:
+    """The slow learner's experiment; with ``power`` rows, each area's power output recorded along it."""
+    traj = _SLOW.simulate(plant, setup, exploration, n_record, settings)
+    areas = setup.parts["areas"]
+    if not measures_power(areas) or traj.x is None:
+        return traj
+    # The model generates the measurement (x is the file's state here): w_a = power_a . x, one column per area.
+    W = traj.x @ np.array([a.power for a in areas], dtype=float).T
+    return AreaTrajectory(t=traj.t, u=traj.u, y=traj.y, x=traj.x, interval=traj.interval, w=W)
+
+
 def _fit(plant: Plant, setup: Setup, traj: Trajectory, settings: LearningSettings,
          discard: float) -> tuple[Any, None]:
     w = setup.parts["weights"]
+    names = plant.names["slow"] if getattr(plant, "has_names", False) else None
     est = AreaLearners(areas=setup.parts["areas"], Q=w["Q"], R=w["R"], K0=setup.parts["K0_blocks"],
-                       tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval)
+                       tol=settings.tol, max_iter=settings.max_iter, discard=discard, interval=settings.interval,
+                       signal_names=names)
+    power = getattr(traj, "w", None)
     try:
-        return est.fit(traj), None
+        return est.fit(traj, w=power), None
     except ConvergenceError as exc:
         text = str(exc).splitlines()[0]
-        if "is indefinite" not in text:
+        if "is indefinite" not in text or power is not None:
             raise
         mismatch, coupled, alone = area_coupling(plant)
         raise ConvergenceError(
@@ -349,7 +515,8 @@ def _judge(plant: Plant, K: np.ndarray) -> Verdict:
 
 AREA_SPECS = (
     LearnerSpec(name="decentral", family="sp", kind="decentral",
-                description="one slow learner per area of the model file on its own y rows and inputs; judged "
-                "against the per-area blocks of Kbar",
-                prepare=_prepare, band=_SLOW.band, simulate=_SLOW.simulate, fit=_fit, judge=_judge),
+                description="one slow learner per area of the model file on its own y rows and inputs (and its "
+                "power output, when the file has it); judged against the per-area blocks of Kbar (with power: each "
+                "area's own LQR)",
+                prepare=_prepare, band=_SLOW.band, simulate=_simulate, fit=_fit, judge=_judge),
 )

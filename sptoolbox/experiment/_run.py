@@ -158,7 +158,7 @@ class LearningRun:
             out["gains"] = [g.tolist() for g in L.gains_]
         if hasattr(L, "summary"):  # the decentralized learner of a plant with areas: one block per area
             out["areas"] = L.summary()
-        for key in ("structured", "centralized"):
+        for key in ("structured", "centralized", "blocks_of_Kbar", "area_models"):
             if key in self.extra:
                 out["reference"][key] = self.extra[key]
         if "J_convention" in self.extra:  # whose initial state the costs are over (x0 of the file, or N(0, I))

@@ -18,9 +18,16 @@ def run(capsys, *argv):
     return code, out, err
 
 
+def _no_power(data: dict) -> dict:
+    for a in data["areas"]:
+        a.pop("power", None)
+    return data
+
+
 def _weak(tmp_path: Path) -> str:
-    """kundur_andes.json with the inter-area couplings scaled by 1e-4 (see tests/experiment/test_decentral_areas)."""
-    data = json.loads(KUNDUR.read_text())
+    """kundur_andes.json with the inter-area couplings scaled by 1e-4 and no power rows (see
+    tests/experiment/test_decentral_areas)."""
+    data = _no_power(json.loads(KUNDUR.read_text()))
     A = np.array(data["A"])
     area = [0, 0, 1, 1]
     for i in range(4, 8):
@@ -57,10 +64,26 @@ def test_decentral_without_areas_exit_2(capsys):
     assert len(err.strip().splitlines()) == 1
 
 
-def test_decentral_kundur_coupled_exit_1(capsys):
-    code, _, err = run(capsys, "learn", str(KUNDUR), "--learner", "decentral")
+def test_decentral_kundur_coupled_exit_1(capsys, tmp_path):
+    path = tmp_path / "no_power.json"
+    path.write_text(json.dumps(_no_power(json.loads(KUNDUR.read_text()))))
+    code, _, err = run(capsys, "learn", str(path), "--learner", "decentral")
     assert code == 1
     assert "area area1" in err and "do not follow an LTI model of their own" in err
+
+
+def test_decentral_kundur_with_power(capsys):
+    """The real file: each area measures its power output, learns its own LQR; the table says what it measured."""
+    code, out, err = run(capsys, "learn", str(KUNDUR), "--learner", "decentral")
+    assert code == 0, err
+    assert out.count("measures delta_coi, omega_coi, power") == 2
+    assert "per-area LQR of each area's own model, tie flow as a measured disturbance" in out
+    assert "blocks of Kbar" in out and "centralized Kbar" in out
+    assert "strongly coupled" not in err
+    code, out, _ = run(capsys, "learn", str(KUNDUR), "--learner", "decentral", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["converged"] and d["certificate"]["stable"] is True and d["gap"]["K_rel"] < 1e-8
+    assert [a["measures"] for a in d["areas"]] == [["delta_coi", "omega_coi", "power"]] * 2
 
 
 def test_workers_refused_for_areas(capsys, tmp_path):
