@@ -1,10 +1,11 @@
 """Grids from ANDES, learned on their coherent areas with the defaults (docs/power.md). Needs the power extra.
 
-Each case is the two commands of the power page, ``sptoolbox import-andes CASE --out F`` then
-``sptoolbox learn F`` (seed 0), in one process. *simulate* is the whole user-visible run (ANDES load, power flow,
-linearization, coherency, the model file's checks, then the learner's exploration, learning, uncertainty and
-judgement on the full plant); *learn* hands over the learned gain; *certify* checks the targets that are not a
-timing or ``rel_error`` and raises (the case then fails) when one is missed:
+Each case is the commands of the power page, ``sptoolbox import-andes CASE --out F``, ``sptoolbox learn F``
+(seed 0) and ``sptoolbox certify F --gain run.json``, in one process. *simulate* is the import and the learning run
+(ANDES load, power flow, linearization, coherency, the model file's checks, then the learner's exploration,
+learning, uncertainty and judgement on the full plant); *learn* hands over the learned gain; *certify* is the
+certificate (``sptoolbox.certify.certify``, stable required) and checks the targets that are not a timing or
+``rel_error``, raising (the case then fails) when one is missed:
 
 * the imported ``A`` has the eigenvalues of ANDES's own EIG state matrix (relative 1e-8, sorted moduli);
 * Kundur: the areas are {G1, G2} / {G3, G4}; the gain stabilizes the full plant and raises the inter-area
@@ -12,7 +13,8 @@ timing or ``rel_error`` and raises (the case then fails) when one is missed:
 * NPCC: the gain stabilizes the 96-state classical plant and its cost on it is within 10 % of Kbar's; the same
   gain on ANDES's full 334-state model leaves exactly one unstable mode, the exciter mode no power injection
   reaches (reported, with its controllability ``|w' B|``);
-* decentralized (Kundur): every area's gain block from its own data, block diagonal, the full loop stable.
+* decentralized (Kundur): every area's gain block from its own angle, speed and power output, block diagonal,
+  the full loop stable; ``rel_error`` against every area's own model-based LQR gain.
 """
 
 from __future__ import annotations
@@ -76,8 +78,16 @@ def andes_problem(case_name: str, *, areas: Any = None, min_gap: float | None = 
         return result.learner
 
     def certify(K: np.ndarray) -> dict[str, Any]:
+        from sptoolbox.certify import certify as certificate
+
         plant, model = state["power"], state["model"]
         out: dict[str, Any] = {}
+        # What `sptoolbox certify FILE --gain run.json` reports (LMIs up to 20 states, a Lyapunov equation above).
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cert = certificate(model, K)
+        out["certificate"] = {"stable": cert.stable, "method": cert.method,
+                              "suboptimality_vs_full": cert.suboptimality_vs_full}
         ours = np.sort(np.abs(np.linalg.eigvals(plant.A)))
         theirs = _andes_eigs(case_name)
         out["eig_rel_to_andes"] = float(np.max(np.abs(ours - theirs)) / np.max(theirs))
@@ -101,6 +111,8 @@ def andes_problem(case_name: str, *, areas: Any = None, min_gap: float | None = 
             missed.append(f"eigenvalues {out['eig_rel_to_andes']:.2g} from ANDES's")
         if out["max_real_pole"] >= 0:
             missed.append(f"the learned gain does not stabilize the plant (max Re {out['max_real_pole']:.3g})")
+        if cert.stable is not True:
+            missed.append(f"sptoolbox certify's verdict is {cert.stable!r}, not stable")
         if case_name == "kundur":
             if not plant.areas.same_partition([["GENROU_1", "GENROU_2"], ["GENROU_3", "GENROU_4"]]):
                 missed.append(f"areas {out['areas']} are not the textbook {{G1, G2}} / {{G3, G4}}")
@@ -129,8 +141,11 @@ def andes_problem(case_name: str, *, areas: Any = None, min_gap: float | None = 
     )
 
 
-def _with_reference(problem: Problem, case_name: str, areas: Any, min_gap: float | None) -> Problem:
-    """Set ``reference_K`` to Kbar of the imported model (the harness reports ``rel_error`` against it)."""
+def _with_reference(problem: Problem, case_name: str, areas: Any, min_gap: float | None,
+                    learner: str = "slow") -> Problem:
+    """Set ``reference_K`` (the harness reports ``rel_error`` against it): Kbar of the imported model, or for the
+    decentralized design the block-diagonal gain of every area's own LQR (its model with the power output)."""
+    from sptoolbox.experiment._areas import area_models
     from sptoolbox.models import parse_model
     from sptoolbox.power import from_andes
     from sptoolbox.reference import slow_lqr
@@ -138,7 +153,13 @@ def _with_reference(problem: Problem, case_name: str, areas: Any, min_gap: float
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = parse_model(from_andes(case_name, areas=areas, min_gap=min_gap).to_dict())
-    problem.reference_K = slow_lqr(model.system, model.design.Q, model.design.R).K
+    if learner == "decentral":
+        K = np.zeros((model.system.n_inputs, model.system.n_slow))
+        for area, own in zip(model.areas, area_models(model), strict=True):
+            K[np.ix_(area.inputs, area.slow)] = own["K"]
+        problem.reference_K = K
+    else:
+        problem.reference_K = slow_lqr(model.system, model.design.Q, model.design.R).K
     return problem
 
 
@@ -146,6 +167,12 @@ def _with_reference(problem: Problem, case_name: str, areas: Any, min_gap: float
 def andes_kundur(quick: bool) -> Problem:
     """Kundur two-area from ANDES (classical machines, 2 areas): import + learn with the defaults vs Kbar."""
     return _with_reference(andes_problem("kundur"), "kundur", None, None)
+
+
+@case("andes_kundur_decentral")
+def andes_kundur_decentral(quick: bool) -> Problem:
+    """Kundur from ANDES, decentralized: each area's gain from its own angle, speed and power output, vs its LQR."""
+    return _with_reference(andes_problem("kundur", learner="decentral"), "kundur", None, None, "decentral")
 
 
 @case("andes_npcc")

@@ -490,12 +490,34 @@ def _power() -> dict[str, str]:
         out["k_samples"] = str(learn["samples"])
         out["k_discard"] = f"{learn['discard']:.0f} s"
         K = np.asarray(learn["K"])
+        # The decentralized design: each area with its angle, speed and power output; then without the power rows.
+        dec, _ = run("learn", "kundur.json", "--learner", "decentral", cwd=folder)
+        ref = dec["reference"]
+        out["d_iterations"] = str(dec["iterations"])
+        out["d_unknowns"] = str(dec["unknowns"])
+        # Round-off level (the area model is exact): quoted as a bound, the digits are the machine's.
+        out["d_gap"] = "below 1e-10" if dec["gap"]["K_rel"] < 1e-10 else sci(dec["gap"]["K_rel"], 1)
+        out["d_stable"] = str(dec["certificate"]["stable"])
+        out["d_J"] = f"{dec['J_on_full']:.0f}"
+        out["d_J_best"] = f"{ref['structured']['J']:.0f}"
+        out["d_J_blocks"] = f"{ref['blocks_of_Kbar']['J_on_full']:.0f}"
+        out["d_J_central"] = f"{ref['centralized']['J_on_full']:.0f}"
+        out["d_K_area1"] = vecg(dec["areas"][0]["K"][0], 5)
+        K_dec = np.asarray(dec["K"])
+        model = json.loads((folder / "kundur.json").read_text(encoding="utf-8"))
+        for area in model["areas"]:
+            del area["power"]
+        (folder / "no_power.json").write_text(json.dumps(model), encoding="utf-8")
+        _, lines = run("learn", "no_power.json", "--learner", "decentral", cwd=folder)
+        out["d_np_warning"] = next(x for x in lines if "strongly coupled" in x)
+        out["d_np_error"] = next(x for x in lines if x.startswith("error: ")).split("; K0 was checked")[0]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             plant = from_andes("kundur")
             full = from_andes("kundur", machines="full", areas=plant.area_machines)
         out["k_zeta_k0"] = zeta(plant.inter_area_mode(plant.K0))
         out["k_zeta_learned"] = zeta(plant.inter_area_mode(K))
+        out["d_zeta"] = zeta(plant.inter_area_mode(K_dec))
         out["kf_states"] = str(full.A.shape[0])
         out["kf_hz"] = f"{full.inter_area_mode().imag / (2 * np.pi):.3f} Hz"
         out["kf_zeta_open"] = zeta(full.inter_area_mode())
@@ -523,6 +545,11 @@ def _power() -> dict[str, str]:
         out["n_r_gap"] = pct2(cheap["gap"]["K_rel"])
         K_cheap = np.asarray(cheap["K"])
         learn, _ = run("learn", "npcc.json", cwd=folder)
+        (folder / "nrun.json").write_text(json.dumps(learn), encoding="utf-8")
+        cert, _ = run("certify", "npcc.json", "--gain", "nrun.json", cwd=folder)
+        out["n_cert_verdict"] = "stable" if cert["stable"] else "not stable"
+        out["n_cert_method"] = cert["method"]
+        out["n_cert_vs_opt"] = pct(cert["suboptimality_vs_full"])
         out["n_gap"] = pct2(learn["gap"]["K_rel"])
         out["n_K_rel"] = pct2(learn["uncertainty"]["K_rel"])
         out["n_J_ratio"] = f"{learn['J_on_full'] / learn['reference']['J_on_full']:.5f}"

@@ -317,6 +317,18 @@ plant_modes:
   three_record: 108 s
   w_slow: 3.34 rad/s
 power:
+  d_J: '95365'
+  d_J_best: '92866'
+  d_J_blocks: '95914'
+  d_J_central: '90332'
+  d_K_area1: '[1.0000, 459.41]'
+  d_gap: below 1e-10
+  d_iterations: '9'
+  d_np_error: 'error: area area1: iteration 0: P_0 is indefinite (smallest eigenvalue -0.502): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 0.692; a residual this large says the data are far from an LTI model in this signal: if it is measurement noise, longer learning intervals (now 0.01 s) average it down)'
+  d_np_warning: 'warning: the areas are strongly coupled: the slow model''s modes (0, 0.5, 3.99 rad/s) and those of each area alone (2.53, 3.09) are 37 % apart, so an area''s own signals hardly follow a model of their own and the decentralized design from local data may fail or be far from the best block-diagonal gain; the slow learner (--learner slow) sees all of y'
+  d_stable: 'True'
+  d_unknowns: '7'
+  d_zeta: '0.297'
   k_J_ratio: '0.99995'
   k_K_rel: 0.013 %
   k_areas: '{GENROU_1, GENROU_2} / {GENROU_3, GENROU_4}'
@@ -345,6 +357,9 @@ power:
   n_J_ratio: '0.99981'
   n_K_rel: 0.46 %
   n_area2_regions: 6 in MISO, 1 in IESO
+  n_cert_method: lyapunov-equation
+  n_cert_verdict: stable
+  n_cert_vs_opt: 0.8 %
   n_coherency: '0.771'
   n_eps: '0.716'
   n_eps_spectral: '0.551'

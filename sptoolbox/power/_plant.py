@@ -1,4 +1,4 @@
-"""A grid plant on its coherent areas: the model file that every command reads (docs/power.md#model-file).
+"""A grid plant on its coherent areas: the model file that every command reads (docs/power.md#andes).
 
 State ``x`` as the linearization gives it; slow state ``y = T x`` the areas' centre-of-inertia angles and speeds
 (area-major); one input per area, back-projected to the area's machines in proportion to their inertia
