@@ -4,11 +4,12 @@ Needs the power extra (``pip install 'sptoolbox[power]'``). For each case: impor
 machines, coherent areas, centre-of-inertia slow states), learn the reduced gain from data with the defaults,
 and compare the inter-area oscillation before and after. Writes into the folder OUT (default ./power_grid):
 
-* ``kundur.json``, ``npcc.json``: the model files, as ``sptoolbox import-andes`` writes them;
+* ``kundur.json``, ``npcc.json``, ``npcc_r001.json`` (input weight R = 0.01 I): the model files, as
+  ``sptoolbox import-andes`` writes them;
 * ``kundur_oscillation.png``: the areas' angle difference and the area inputs after an inter-area disturbance,
   open loop, under the initial gain K0 and under the learned gain; beside it the slow modes in the complex plane;
 * ``npcc_areas.png``: NPCC's inter-area mode shape per machine, coloured by the area coherency put it in, and the
-  same disturbance test on NPCC.
+  same disturbance test on NPCC, with the gain learned under R = I and under R = 0.01 I.
 
     python examples/power_grid.py [OUT] [--force]       (SPTOOLBOX_QUICK=1: the same with a shorter horizon)
 """
@@ -92,6 +93,7 @@ def figure_kundur(plant, K, path, horizon):
             bx.plot(t, u[:, 1], **{**styles[label], "ls": ":"}, label=f"{label}: area 2")
         lam = np.linalg.eigvals(Acl)
         keep = np.abs(lam) < 12
+        keep &= lam.imag >= -1e-9  # the upper half-plane: each oscillatory pair once
         cx.plot(lam[keep].real, lam[keep].imag, "o" if gain is not None else "x", ms=6, ls="none",
                 color=styles[label]["color"], label=label)
     ax.set_xlabel("time (s)")
@@ -107,7 +109,7 @@ def figure_kundur(plant, K, path, horizon):
         cx.plot(-zeta * w / np.sqrt(1 - zeta**2), w, color="0.8", lw=0.8)
         cx.annotate(f"$\\zeta$ = {zeta:g}", (-zeta * 10 / np.sqrt(1 - zeta**2), 10), fontsize="x-small", color="0.5")
     cx.axvline(0, color="0.5", lw=0.8)
-    cx.set_ylim(-0.5, 11)
+    cx.set_ylim(-0.3, 11)
     cx.set_xlim(-2.5, 0.2)
     cx.set_xlabel(r"Re $\lambda$ (1/s)")
     cx.set_ylabel(r"Im $\lambda$ (rad/s)")
@@ -118,7 +120,7 @@ def figure_kundur(plant, K, path, horizon):
     return save_figure(fig, path)
 
 
-def figure_npcc(plant, K, path, horizon):
+def figure_npcc(plant, K, path, horizon, cheap=None):
     plt = _pyplot()
     v = mode_shape(plant)
     n = plant.network.n_machines
@@ -140,12 +142,18 @@ def figure_npcc(plant, K, path, horizon):
     ax.legend(fontsize="small")
     t = np.linspace(0.0, horizon, int(horizon * 20) + 1)
     x0 = disturbance(plant)
+    # The open loop drawn last and dashed on top: with R = I the learned gain barely moves NPCC's inter-area mode.
     for label, (Acl, gain), style in zip(loops(plant, K), loops(plant, K).values(),
-                                      (dict(color="0.4", ls="--"), dict(color="tab:orange"),
-                                       dict(color="tab:blue", lw=2)), strict=True):
+                                      (dict(color="0.2", ls="--", lw=1.5, zorder=3), dict(color="tab:orange"),
+                                       dict(color="tab:blue", lw=3, alpha=0.7)), strict=True):
         y = response(Acl, x0, t) @ plant.T.T
         z = plant.inter_area_mode(gain)
         bx.plot(t, np.rad2deg(y[:, 0] - y[:, 2]), label=f"{label}: damping ratio {damping_ratio(z):.3f}", **style)
+    if cheap is not None:  # the same learning with a cheaper input (R = 0.01 I): the weights set the damping
+        y = response(plant.closed_loop(cheap), x0, t) @ plant.T.T
+        z = plant.inter_area_mode(cheap)
+        bx.plot(t, np.rad2deg(y[:, 0] - y[:, 2]), color="tab:green", lw=2,
+                label=f"learned $K$ with R = 0.01 I: damping ratio {damping_ratio(z):.3f}")
     bx.set_xlabel("time (s)")
     bx.set_ylabel(r"$\delta_{coi,1} - \delta_{coi,2}$ (degrees)")
     bx.set_title("inter-area swing after a 10 degree disturbance")
@@ -164,7 +172,10 @@ def main() -> None:
             warnings.simplefilter("ignore")  # both splits are weak (eps >= 0.5): measured and shown below
             kundur, kundur_file = import_case("kundur", out / "kundur.json")
             npcc, npcc_file = import_case("npcc", out / "npcc.json", areas=2, min_gap=NPCC_MIN_GAP)
-            runs = {"kundur": run_learning(kundur_file), "npcc": run_learning(npcc_file)}
+            _, cheap_file = import_case("npcc", out / "npcc_r001.json", areas=2, min_gap=NPCC_MIN_GAP,
+                                        input_weight=0.01)
+            runs = {"kundur": run_learning(kundur_file), "npcc": run_learning(npcc_file),
+                    "npcc_r001": run_learning(cheap_file)}
     except MissingExtraError as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
@@ -177,7 +188,9 @@ def main() -> None:
               f"{damping_ratio(z_open):.3f} -> {damping_ratio(z_cl):.3f}")
     horizon = 10.0 if args.quick else 20.0
     print(f"figure: {figure_kundur(kundur, runs['kundur'].learner.K_, out / 'kundur_oscillation.png', horizon)}")
-    print(f"figure: {figure_npcc(npcc, runs['npcc'].learner.K_, out / 'npcc_areas.png', 2 * horizon)}")
+    figure = figure_npcc(npcc, runs["npcc"].learner.K_, out / "npcc_areas.png", 2 * horizon,
+                         cheap=runs["npcc_r001"].learner.K_)
+    print(f"figure: {figure}")
 
 
 if __name__ == "__main__":

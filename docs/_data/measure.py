@@ -530,6 +530,9 @@ def _power() -> dict[str, str]:
         out["n_error"] = errors[-1]
         imp, warned = run("import-andes", "npcc", "--areas", "2", "--min-gap", "1.3", "--out", "npcc.json",
                           cwd=folder)
+        km, _ = run("import-andes", "npcc", "--areas", "2", "--min-gap", "1.3", "--method", "kmeans", "--out",
+                    "npcc_kmeans.json", cwd=folder)
+        out["n_kmeans_coherency"] = f"{km['coherency']['coherency']:.3g}"
         out["n_sizes"] = " and ".join(str(len(a["machines"])) for a in imp["areas"])
         out["n_coherency"] = f"{imp['coherency']['coherency']:.3f}"
         out["n_eps_spectral"] = f"{imp['coherency']['eps_spectral']:.3f}"

@@ -351,7 +351,7 @@ power:
   d_K_area1: '[1.0000, 459.41]'
   d_gap: below 1e-10
   d_iterations: '9'
-  d_np_error: 'error: area area1: iteration 0: P_0 is indefinite (smallest eigenvalue -0.502): either the initial gain K0 does not stabilize the plant that produced the data, or the data do not follow an LTI model in this signal (noise, a boundary-layer transient left in, O(eps) bias; relative residual 0.692; a residual this large says the data are far from an LTI model in this signal: if it is measurement noise, longer learning intervals (now 0.01 s) average it down)'
+  d_np_error: 'error: area area1: iteration 0: P_0 is indefinite (smallest eigenvalue -0.502) (relative residual 0.692)'
   d_np_warning: 'warning: the areas are strongly coupled: the slow model''s modes (0, 0.5, 3.99 rad/s) and those of each area alone (2.53, 3.09) are 37 % apart, so an area''s own signals hardly follow a model of their own and the decentralized design from local data may fail or be far from the best block-diagonal gain; the slow learner (--learner slow) sees all of y'
   d_stable: 'True'
   d_unknowns: '7'
@@ -390,9 +390,10 @@ power:
   n_coherency: '0.771'
   n_eps: '0.716'
   n_eps_spectral: '0.551'
-  n_error: 'error: npcc.json: the split given by T does not separate the time scales: its fast block''s slowest mode is 2.03 rad/s and the slow model''s fastest 1.453 rad/s (ratio 1.4, need >= min_gap = 1.5); choose T (the slow states) again, or set min_gap lower (model file key, or --min-gap) to accept a weaker split'
+  n_error: 'error: npcc.json: the split given by T does not separate the time scales: its fast block''s slowest mode is 2.03 rad/s and the slow model''s fastest 1.453 rad/s (ratio 1.4, need >= min_gap = 1.5) with the 2 areas slow coherency found; choose another number of areas or other areas (--areas), or accept a weaker split (--min-gap)'
   n_gap: 1.7 %
   n_hz: 0.230 Hz
+  n_kmeans_coherency: '1.12'
   n_r_gap: 2.1 %
   n_r_zeta: '0.404'
   n_sizes: 41 and 7

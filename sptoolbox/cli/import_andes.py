@@ -9,7 +9,7 @@ import argparse
 import time
 from typing import Any
 
-from ._common import EXIT_OK, _nonneg_float, _positive_float, _positive_int, print_json, print_table
+from ._common import EXIT_OK, _nonneg_float, _positive_float, print_json, print_table
 
 __all__ = ["register"]
 
@@ -19,7 +19,11 @@ CASES_HELP = "an ANDES case: kundur, ieee14, ieee39, npcc (stock cases shipped w
 def _areas_arg(text: str) -> int | list[list[str]]:
     """``--areas``: a count (``2``) or the areas themselves, machines by name (``G1,G2;G3,G4``)."""
     if text.strip().isdigit():
-        return _positive_int(text)
+        value = int(text)
+        if value < 2:
+            raise argparse.ArgumentTypeError(f"expected a number of areas >= 2 (or the areas by machine name); "
+                                             f"got {text!r}")
+        return value
     groups = [[g.strip() for g in part.split(",") if g.strip()] for part in text.split(";")]
     if len(groups) < 2 or any(not g for g in groups):
         raise argparse.ArgumentTypeError(
@@ -39,7 +43,8 @@ def register(sub: Any) -> None:
         help="an ANDES grid case as a model file on its coherent areas (needs the power extra)",
         description="Load an ANDES case, run its power flow and linearization, find the coherent areas and write "
         "a kind = \"lti\" model file: A from ANDES, T = the areas' centre-of-inertia angles and speeds, one input "
-        "per area back-projected to its machines by inertia, Q = I, R = I and a stabilizing K0. The file is "
+        "per area back-projected to its machines by inertia, Q = I (x) diag(1, omega_s^2) (each area's angle in rad "
+        "and its rate in rad/s), R = I and a stabilizing K0. The file is "
         "checked like every model file before it is written (the slow/fast split of T).",
     )
     p.add_argument("case", metavar="CASE", help=CASES_HELP)
@@ -98,6 +103,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
         raise ModelFileError(f"{out}: unknown model-file extension {suffix!r}; expected .json or .toml")
     if out.exists() and not args.force:
         raise ModelFileError(f"{out}: exists; refusing to overwrite it (pass --force)")
+    if not out.parent.is_dir():  # before ANDES runs, not after
+        raise ModelFileError(f"{out}: folder {out.parent} does not exist")
     t0 = time.perf_counter()
     plant = from_andes(args.case, areas=args.areas, inputs=args.inputs, machines=args.machines,
                        damping=args.damping, method=args.method, addfile=args.addfile, min_gap=args.min_gap,

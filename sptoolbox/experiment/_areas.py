@@ -22,6 +22,7 @@ the centralized Kbar.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -500,12 +501,18 @@ def _fit(plant: Plant, setup: Setup, traj: Trajectory, settings: LearningSetting
         if "is indefinite" not in text or power is not None:
             raise
         mismatch, coupled, alone = area_coupling(plant)
+        # The core's generic list of causes (noise, boundary layer, ...) does not apply here: K0 was checked and
+        # the data are exact; keep its first part (the area, the iteration, the eigenvalue) and its residual.
+        residual = re.search(r"relative residual ([0-9.eE+-]+)", text)
+        text = text.split(": either the initial gain")[0] + (
+            f" (relative residual {residual.group(1)})" if residual else "")
         raise ConvergenceError(
             f"{text}; K0 was checked to stabilize the plant, so the area's own signals do not follow an LTI model "
             "of their own: the other areas act on it through states it does not measure (e.g. a tie line), too "
             f"strongly for a decentralized design from these data (the slow model's modes {_moduli(coupled)} "
             f"rad/s, each area alone {_moduli(alone)}: {100 * mismatch:.0f} % apart); the slow learner "
-            "(--learner slow) sees all of y",
+            "(--learner slow) sees all of y; with each area's power output in the model file (the power rows "
+            "sptoolbox import-andes writes) the areas learn from their own data",
             exc.history) from None
 
 

@@ -279,21 +279,9 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
     if used.size < r:
         raise ModelError(f"the grouping left {r - used.size} of {r} groups empty: r = {r} is too many clusters")
     # Canonical order: groups by their smallest agent; Lg columns and references follow.
-    first = np.array([np.flatnonzero(labels == a)[0] for a in range(r)])
-    order = np.argsort(first)
-    relabel = np.empty(r, dtype=np.int64)
-    relabel[order] = np.arange(r)
-    labels = relabel[labels]
-    clusters = tuple(tuple(int(i) for i in np.flatnonzero(labels == a)) for a in range(r))
+    labels, clusters, order, within, between = canonical_groups(V, labels, r)
     refs_sorted = tuple(int(refs[k]) for k in order)
     Lg = Lg[:, order]
-    centres = np.vstack([V[labels == a].mean(axis=0) for a in range(r)])
-    within = float(max(np.linalg.norm(V[labels == a] - centres[a], axis=1).max() for a in range(r)))
-    if r > 1:
-        d = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
-        between = float(d[~np.eye(r, dtype=bool)].min())
-    else:
-        between = float("inf")
     eps_spectral = float(abs(lam[r - 1]) / abs(lam[r])) if r < n else float("nan")
     found = _network_with(Lap, clusters, net)
     eps_coupling = float("inf") if found is None else _safe_eps(found)
@@ -321,6 +309,46 @@ def identify_clusters(graph: Any, r: int, *, method: str = "chow") -> CoherencyR
             WeakSeparationWarning,
         )
     return result
+
+
+def canonical_groups(
+    V: np.ndarray, labels: np.ndarray, r: int
+) -> tuple[np.ndarray, tuple[tuple[int, ...], ...], np.ndarray, float, float]:
+    """Groups ordered by their first member, and how well the rows of ``V`` separate them.
+
+    Parameters
+    ----------
+    V : ndarray of shape (n, r)
+        The slow eigenvectors, one row per agent (machine).
+    labels : ndarray of shape (n,)
+        A group index in ``0 .. r - 1`` for every row, each group non-empty.
+    r : int
+
+    Returns
+    -------
+    labels : ndarray of shape (n,)
+        Relabelled so that group ``a`` is the one whose first member comes ``a``-th.
+    groups : tuple of tuples of int
+    order : ndarray of shape (r,)
+        ``order[a]`` is the old label of new group ``a`` (to reorder per-group columns).
+    within, between : float
+        Largest distance of a row from its group's mean row; smallest distance between two groups' means
+        (``inf`` for one group).
+    """
+    first = np.array([np.flatnonzero(labels == a)[0] for a in range(r)])
+    order = np.argsort(first)
+    relabel = np.empty(r, dtype=np.int64)
+    relabel[order] = np.arange(r)
+    labels = relabel[labels]
+    groups = tuple(tuple(int(i) for i in np.flatnonzero(labels == a)) for a in range(r))
+    centres = np.vstack([V[labels == a].mean(axis=0) for a in range(r)])
+    within = float(max(np.linalg.norm(V[labels == a] - centres[a], axis=1).max() for a in range(r)))
+    if r > 1:
+        d = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
+        between = float(d[~np.eye(r, dtype=bool)].min())
+    else:
+        between = float("inf")
+    return labels, groups, order, within, between
 
 
 def _weakness(res: CoherencyResult) -> list[str]:

@@ -86,7 +86,9 @@ def _given_split_rates(Ah: np.ndarray, r: int, lam: np.ndarray, *, min_gap: floa
     lam_slow = np.linalg.eigvals(Ah[:r, :r] - Ah[:r, r:] @ np.linalg.solve(A22, Ah[r:, :r]))
     w_slow = float(np.max(np.abs(lam_slow)))
     w_fast = float(np.min(np.abs(lam_fast)))
-    if w_slow > 0 and not w_fast >= min_gap * w_slow:
+    # An inverted split (the "fast" block slower than the slow model) is refused whatever min_gap says: below 1,
+    # min_gap would otherwise accept a slow model faster than the modes it neglects.
+    if w_slow > 0 and not (w_fast >= min_gap * w_slow and w_fast >= w_slow):
         inverted = w_fast < w_slow
         raise AssumptionError(
             f"the split given by T {'inverts' if inverted else 'does not separate'} the time scales: its fast "

@@ -85,6 +85,9 @@ class AndesLinearization:
     inputs : str
         The input kind.
     pflow_iterations : int
+    reducible : bool
+        Whether governor and exciter inputs can be reduced for this case (no zero-time-constant states or
+        eliminated algebraic variables in ANDES's EIG).
     """
 
     case: str
@@ -101,6 +104,7 @@ class AndesLinearization:
     input_machines: tuple[int, ...]
     inputs: str
     pflow_iterations: int
+    reducible: bool = True
 
 
 def _case_files(case: str, andes: Any) -> tuple[str, str | None]:
@@ -132,9 +136,13 @@ def _load(andes: Any, main: str, add: str | None, case: str) -> Any:
             warnings.simplefilter("ignore")
             ss = andes.load(main, **kwargs)
     except Exception as exc:  # ANDES raises many kinds for a bad file
-        raise ModelError(f"ANDES could not read case {case!r}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+        extra = f" with dynamic data {add}" if add else ""
+        raise ModelError(f"ANDES could not read case {case!r}{extra}: {type(exc).__name__}: {exc}".splitlines()[0]
+                         ) from None
     if ss is None:
-        raise ModelError(f"ANDES could not read case {case!r} (andes.load returned nothing; is it an ANDES case?)")
+        extra = f" with dynamic data {add}" if add else ""
+        raise ModelError(f"ANDES could not read case {case!r}{extra} (andes.load returned nothing; is it an ANDES "
+                         "case?)")
     return ss
 
 
@@ -177,10 +185,15 @@ def _dense(matrix: Any) -> np.ndarray:
     return np.array(kvxopt.matrix(matrix), dtype=float)
 
 
+def _reducible(ss: Any) -> bool:
+    dae, eig = ss.dae, ss.EIG
+    return not (len(eig.x_name) != dae.n or len(eig.zstate_idx) or len(eig.dead_algeb_idx))
+
+
 def _reduced_inputs(ss: Any, A: np.ndarray, rows: list[int], kind: str) -> np.ndarray:
     """``B = -Tf^-1 f_y g_y^-1 g_u`` for inputs entering the algebraic equations ``rows`` with coefficient 1."""
-    dae, eig = ss.dae, ss.EIG
-    if len(eig.x_name) != dae.n or len(eig.zstate_idx) or len(eig.dead_algeb_idx):
+    dae = ss.dae
+    if not _reducible(ss):
         raise ModelError(
             f"{kind} inputs need a model without zero-time-constant states or eliminated algebraic variables; this "
             "case has some (use --inputs power)"
@@ -255,7 +268,12 @@ def linearize_andes(
         add = addfile
     ss = _load(andes, main, add, case)
     if not _machine_models(ss):
-        raise ModelError(f"case {case!r} has no synchronous machines (no SynGen model): nothing to linearize")
+        hint = ""
+        if main.lower().endswith(".raw") and add is None:
+            hint = "; a .raw case holds the power flow only: give its dynamic data with --addfile FILE.dyr"
+        elif main.lower().endswith(".json") and '"kind"' in Path(main).read_text(errors="replace")[:2000]:
+            hint = "; this looks like a sptoolbox model file, not an ANDES case"
+        raise ModelError(f"case {case!r} has no synchronous machines (no SynGen model): nothing to linearize{hint}")
     if machines == "classical":
         ss = _classical(andes, ss, damping)
     sink = io.StringIO()
@@ -324,4 +342,5 @@ def linearize_andes(
         input_machines=input_machines,
         inputs=inputs,
         pflow_iterations=int(ss.PFlow.niter),
+        reducible=_reducible(ss),
     )

@@ -18,7 +18,13 @@ import numpy as np
 
 from .._core._warn import warn
 from ..errors import ModelError, WeakSeparationWarning
-from ..models._coherency import COHERENCY_LIMIT, EPS_SPECTRAL_LIMIT, _complete_pivoting_rows, _kmeans
+from ..models._coherency import (
+    COHERENCY_LIMIT,
+    EPS_SPECTRAL_LIMIT,
+    _complete_pivoting_rows,
+    _kmeans,
+    canonical_groups,
+)
 from ._swing import SwingNetwork
 
 __all__ = ["PowerAreas", "back_projection", "coherent_areas", "coi_map", "coi_names"]
@@ -186,19 +192,10 @@ def coherent_areas(
         labels = min(runs, key=lambda lab: _within(X, lab, r))
     if np.unique(labels).size < r:
         raise ModelError(f"the grouping left an area empty: {r} areas are too many for these {n} machines")
-    first = np.array([np.flatnonzero(labels == a)[0] for a in range(r)])
-    order = np.argsort(first)
-    relabel = np.empty(r, dtype=np.int64)
-    relabel[order] = np.arange(r)
-    labels = relabel[labels]
-    areas = tuple(tuple(int(i) for i in np.flatnonzero(labels == a)) for a in range(r))
+    labels, areas, _, within, between = canonical_groups(V, labels, r)
     # Chow's references, one per area (by the area each pivot landed in).
     refs_by_area = {int(labels[i]): int(i) for i in refs}
     references = tuple(refs_by_area.get(a, areas[a][0]) for a in range(r))
-    centres = np.vstack([V[labels == a].mean(axis=0) for a in range(r)])
-    within = max(float(np.linalg.norm(V[labels == a] - centres[a], axis=1).max()) for a in range(r))
-    dist = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
-    between = float(dist[~np.eye(r, dtype=bool)].min())
     mods = np.abs(lam)
     eps_spectral = float(mods[r - 1] / mods[r]) if r < n and mods[r] > 0 else float("nan")
     result = PowerAreas(
@@ -231,7 +228,13 @@ def _areas(areas: Any, n: int) -> tuple[tuple[int, ...], ...]:
     out = tuple(tuple(int(i) for i in g) for g in groups)
     flat = sorted(i for g in out for i in g)
     if flat != list(range(n)) or any(not g for g in out):
-        raise ModelError(f"the areas must partition the {n} machines (every machine in exactly one non-empty area)")
+        missing = sorted(set(range(n)) - set(flat))
+        twice = sorted({i for i in flat if flat.count(i) > 1})
+        what = "; ".join(x for x in (f"machines in no area: {missing}" if missing else "",
+                                     f"in two areas: {twice}" if twice else "",
+                                     "an empty area" if any(not g for g in out) else "") if x)
+        raise ModelError(f"the areas must partition the {n} machines (every machine in exactly one non-empty area); "
+                         f"{what} (0-based machine indices)")
     return out
 
 

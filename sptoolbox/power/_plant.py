@@ -155,10 +155,13 @@ class PowerPlant:
         try:
             return parse_model(self.to_dict(), source=source or self.name)
         except ModelError as exc:  # the file reader reports a failed split as a ModelFileError
-            blockers = slow_model_blockers(self) if "split given by T" in str(exc) else ""
-            if not blockers:
+            text = str(exc)
+            if "split given by T" not in text and "fast block" not in text:
                 raise
-            raise type(exc)(f"{exc}; {blockers}") from None
+            blockers = slow_model_blockers(self)
+            if blockers:
+                raise type(exc)(f"{text}; {blockers}") from None
+            raise type(exc)(_import_advice(text, self)) from None
 
     def closed_loop(self, K: Any) -> np.ndarray:
         """``A - B K T`` for a gain ``K`` of shape (r, 2 r) on the area coordinates."""
@@ -181,6 +184,20 @@ class PowerPlant:
         if score.max() < 0:
             raise ModelError("the plant has no oscillatory mode: no inter-area mode to report")
         return complex(lam[int(np.argmax(score))])
+
+
+def _import_advice(text: str, plant: PowerPlant) -> str:
+    """A split refusal of the file reader, with the advice put in the import's terms (areas, damping, min_gap)."""
+    how = {"chosen": f"{plant.n_areas} areas, the number at the largest gap of M^-1 K",
+           "count": f"the {plant.n_areas} areas slow coherency found"}.get(
+        str(plant.info.get("areas_from")), f"the {plant.n_areas} areas given")
+    if "is not Hurwitz" in text:
+        return (text.split(": Assumption 2 fails")[0] + f": Assumption 2 fails for the centres of inertia of {how} "
+                "(undamped or unstable local modes); give the machines damping (--damping D > 0, e.g. 0.5) or "
+                "choose other areas (--areas)")
+    head = text.split("; choose T (the slow states) again")[0]
+    weaker = "" if "inverts" in text else ", or accept a weaker split (--min-gap)"
+    return f"{head} with {how}; choose another number of areas or other areas (--areas){weaker}"
 
 
 def slow_model_blockers(plant: PowerPlant, top: int = 4) -> str:
@@ -224,7 +241,8 @@ def slow_model_blockers(plant: PowerPlant, top: int = 4) -> str:
             "is defined on")
 
 
-def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.ndarray, omega_s: float) -> np.ndarray:
+def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.ndarray, omega_s: float, *,
+                      state_names: Sequence[str] | None = None, advice: str = "") -> np.ndarray:
     """A decentralized initial gain on the areas' centre-of-inertia coordinates that stabilizes ``A - B K0 T``.
 
     Each area feeds back its own angle and speed, ``u_a = -(k_d delta_a + k_w omega_a)`` with ``k_w = s M_a``
@@ -247,13 +265,28 @@ def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.nd
         K0 = s * base
         if is_hurwitz(A - B @ K0 @ T):
             return K0
-    lam = np.linalg.eigvals(A - B @ base @ T)
+    Acl = A - B @ base @ T
+    lam = np.linalg.eigvals(Acl)
+    where = _mode_states(Acl, state_names) if state_names is not None else ""
     raise AssumptionError(
         f"no decentralized centre-of-inertia feedback of the areas stabilizes this plant (scales {K0_SCALES} of "
-        f"u_a = -M_a (0.1 delta_a / omega_s + omega_a) tried; at scale 1 the closed loop has {unstable_modes(lam)}): "
-        "the unstable modes are not reached through the areas' centres of inertia; try other inputs "
-        "(--inputs exciter or governor), the classical machines, or give a stabilizing K0 yourself"
+        f"u_a = -M_a (0.1 delta_a / omega_s + omega_a) tried; at scale 1 the closed loop has {unstable_modes(lam)}"
+        f"{where}): the areas' inputs do not reach these modes through their centres of inertia"
+        + (f"; {advice}" if advice else "")
     )
+
+
+def _mode_states(A: np.ndarray, state_names: Sequence[str], top: int = 2) -> str:
+    """``, mostly in <states>`` for the rightmost mode of ``A`` (by participation), or ``""``."""
+    lam, V = np.linalg.eig(A)
+    k = int(np.argmax(lam.real))
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return ""
+    part = np.abs(V[:, k] * W[k])
+    idx = np.argsort(-part)[:top]
+    return f", the rightmost ({lam[k].real:.4g}) mostly in {' and '.join(state_names[i] for i in idx)}"
 
 
 def area_plant(
@@ -270,6 +303,7 @@ def area_plant(
     description: str = "",
     min_gap: float | None = None,
     input_weight: float = 1.0,
+    K0: Any = None,
     info: dict[str, Any] | None = None,
 ) -> PowerPlant:
     """Put a linearized grid on given areas: ``T`` (centres of inertia), area inputs, ``Q``, ``R``, ``K0``.
@@ -297,6 +331,9 @@ def area_plant(
         Written to the model file (the split check's smallest accepted ratio).
     input_weight : float
         ``R = input_weight I``: smaller spends more power on the areas' inputs (more inter-area damping).
+    K0 : array_like of shape (r, 2 r), optional
+        Your own initial gain on the areas' coordinates, instead of the decentralized search; checked to
+        stabilize ``A - B K0 T``.
     info : dict, optional
         Kept on the result (where the plant came from).
 
@@ -332,7 +369,17 @@ def area_plant(
         P[cols, a] = back_projection(M[[inputs[k] for k in cols]], [list(range(len(cols)))])[:, 0]
     B = Bm @ P
     M_area = np.array([M[list(g)].sum() for g in groups])
-    K0 = initial_area_gain(A, B, T, M_area, network.omega_s)
+    if K0 is None:
+        K0 = initial_area_gain(A, B, T, M_area, network.omega_s, state_names=state_names,
+                               advice=str((info or {}).get("k0_advice", "")))
+    else:
+        from .._core._matrices import as_matrix, check_shape
+
+        K0 = as_matrix(K0, "K0")
+        check_shape(K0, (len(groups), 2 * len(groups)), "K0", "one row per area, two columns per area")
+        if not is_hurwitz(A - B @ K0 @ T):
+            raise AssumptionError(f"the given K0 does not stabilize the plant: A - B K0 T has "
+                                  f"{unstable_modes(np.linalg.eigvals(A - B @ K0 @ T))}")
     r = len(groups)
     # Speeds weighted in rad/s (omega_s omega is the angle's rate): delta^2 + (delta')^2 per area.
     Q = np.kron(np.eye(r), np.diag([1.0, network.omega_s**2]))
@@ -369,6 +416,14 @@ def _given_areas(areas: Sequence[Sequence[Any]], names: tuple[str, ...]) -> tupl
             else:
                 raise ModelError(f"{g!r} in the areas is neither a machine name nor an index below {len(names)}")
         out.append(tuple(sorted(idx)))
+    flat = [i for g in out for i in g]
+    missing = [names[i] for i in range(len(names)) if i not in flat]
+    twice = sorted({names[i] for i in flat if flat.count(i) > 1})
+    if missing or twice:
+        raise ModelError(
+            "the areas must hold every machine exactly once; "
+            + "; ".join(x for x in (f"in no area: {', '.join(missing)}" if missing else "",
+                                    f"in two areas: {', '.join(twice)}" if twice else "") if x))
     return tuple(out)
 
 
@@ -383,6 +438,7 @@ def from_andes(
     addfile: str | None = None,
     min_gap: float | None = None,
     input_weight: float = 1.0,
+    K0: Any = None,
 ) -> PowerPlant:
     """Load an ANDES case, linearize it and put it on its coherent areas.
 
@@ -407,6 +463,8 @@ def from_andes(
         Written to the model file.
     input_weight : float
         The design's ``R = input_weight I`` (``Q`` weights each area's angle in rad and its rate in rad/s).
+    K0 : array_like of shape (r, 2 r), optional
+        Your own stabilizing initial gain on the areas' coordinates (default: a decentralized search).
 
     Returns
     -------
@@ -429,6 +487,11 @@ def from_andes(
     n = net.n_machines
     if isinstance(areas, int | np.integer) and not isinstance(areas, bool) and areas > n:
         raise ModelError(f"{areas} areas asked for, but case {case!r} has only {n} machines")
+    if isinstance(areas, int | np.integer) and not isinstance(areas, bool) and areas == n or (
+            areas is not None and not isinstance(areas, int | np.integer) and len(areas) >= n):
+        raise ModelError(
+            f"{n} areas of {n} machines make every machine its own area: no local (fast) swing is left for a "
+            f"reduced design; choose from 2 to {n - 1} areas")
     if areas is None or (isinstance(areas, int | np.integer) and not isinstance(areas, bool)):
         found: PowerAreas | tuple[tuple[int, ...], ...] = coherent_areas(net, areas, method=method)
     else:
@@ -439,11 +502,25 @@ def from_andes(
         f"ANDES case {case}, {machines} machines ({damping_note}), {inputs} inputs back-projected by inertia; "
         f"{len(groups)} coherent areas: " + "; ".join("{" + ", ".join(net.names[i] for i in g) + "}" for g in groups)
     )
+    # Only the advice that applies to this import (what was asked for is not suggested again).
+    advice = []
+    if machines == "full":
+        advice.append("the classical machines (--machines classical)")
+        kinds = ("exciter", "governor", "power") if lin.reducible else ("power",)
+        advice += [f"--inputs {k}" for k in kinds if k != inputs]
+    elif damping is None:
+        advice.append("damping for the classical machines (--damping D > 0, e.g. 0.5; you kept the case's D)")
+    advice.append("your own stabilizing K0 (from_andes(..., K0=...) in Python)")
+    # The machines' angles and speeds named after the machines, as --areas and the areas table name them.
+    names = list(lin.state_names)
+    for i, g in enumerate(net.names):
+        names[lin.delta_index[i]], names[lin.omega_index[i]] = f"delta {g}", f"omega {g}"
     return area_plant(
         lin.A, lin.machine_B, net, found, delta_index=lin.delta_index, omega_index=lin.omega_index,
-        input_machines=lin.input_machines, state_names=lin.state_names,
+        input_machines=lin.input_machines, state_names=names,
         name=Path(case).stem if ("/" in case or "." in case) else case,
-        description=description, min_gap=min_gap, input_weight=input_weight,
+        description=description, min_gap=min_gap, input_weight=input_weight, K0=K0,
         info={"case": case, "machines": machines, "inputs": inputs, "damping": damping,
-              "pflow_iterations": lin.pflow_iterations, "method": method},
+              "pflow_iterations": lin.pflow_iterations, "method": method,
+              "areas_from": "chosen" if areas is None else "count" if isinstance(areas, int | np.integer) else "given", "k0_advice": "try " + "; or ".join(advice)},
     )

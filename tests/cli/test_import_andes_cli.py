@@ -57,6 +57,10 @@ def test_toml_and_named_areas(capsys, tmp_path):
         (["kundur", "--areas", "GENROU_1;GENROU_9"], "unknown machine 'GENROU_9'"),
         (["kundur", "--inputs", "exciter"], "classical model drops"),
         (["kundur", "--machines", "full"], "TGOV1"),
+        (["kundur", "--damping", "case"], "give the machines damping (--damping D > 0"),
+        # An inverted split is refused whatever --min-gap says.
+        (["kundur", "--areas", "GENROU_1,GENROU_3;GENROU_2,GENROU_4", "--min-gap", "0.5"], "inverts the time scales"),
+        (["ieee39"], "with 2 areas, the number at the largest gap of M^-1 K; choose another number of areas"),
     ],
 )
 def test_refusals_are_one_line_exit_2_and_write_nothing(capsys, tmp_path, argv, match):
@@ -66,6 +70,18 @@ def test_refusals_are_one_line_exit_2_and_write_nothing(capsys, tmp_path, argv, 
     lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert len(lines) == 1 and match in lines[0]
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_one_area_is_refused_by_the_parser(capsys, tmp_path):
+    with pytest.raises(SystemExit) as info:
+        main(["import-andes", "kundur", "--areas", "1", "--out", str(tmp_path / "k.json")])
+    assert info.value.code == 2
+    assert "expected a number of areas >= 2" in capsys.readouterr().err
+
+
+def test_missing_output_folder_is_refused_before_andes_runs(capsys, tmp_path):
+    code, _, err = run(capsys, "import-andes", "kundur", "--out", str(tmp_path / "no" / "k.json"))
+    assert code == 2 and "does not exist" in err and "warning" not in err
 
 
 def test_existing_file_and_bad_extension(capsys, tmp_path):

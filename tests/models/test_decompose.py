@@ -105,6 +105,9 @@ def test_a_given_T_that_inverts_the_time_scales_is_refused_with_both_figures():
                        r"slowest mode is 1 rad/s and the slow model's fastest 10 rad/s \(ratio 0\.1, need >= "
                        r"min_gap = 1\.5\)"):
         decompose(A, B, T=T_fast)
+    # Whatever min_gap says: below 1 it would otherwise accept a slow model ten times faster than its fast block.
+    with pytest.raises(AssumptionError, match=r"inverts the time scales: .*need >= min_gap = 0\.05"):
+        decompose(A, B, T=T_fast, min_gap=0.05)
 
 
 def test_min_gap_of_a_given_T_is_settable():

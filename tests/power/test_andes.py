@@ -93,12 +93,47 @@ def test_full_machines_refused_with_the_reason(kundur):
         ({"case": "kundur", "inputs": "governor"}, ModelError, "classical model drops"),
         ({"case": "kundur", "inputs": "pss"}, ModelError, "unknown input kind"),
         ({"case": "kundur", "areas": [["GENROU_1", "G9"], ["GENROU_3"]]}, ModelError, "unknown machine 'G9'"),
+        ({"case": "kundur", "areas": [["GENROU_1", "GENROU_2"], ["GENROU_3"]]}, ModelError,
+         "in no area: GENROU_4"),
+        ({"case": "kundur", "areas": [["GENROU_1", "GENROU_2"], ["GENROU_2", "GENROU_3", "GENROU_4"]]}, ModelError,
+         "in two areas: GENROU_2"),
+        ({"case": "kundur", "areas": 4}, ModelError, "every machine its own area"),
+        ({"case": "kundur", "K0": [[-1.0, 0, 0, 0], [0, 0, -1.0, 0]]}, AssumptionError,
+         "the given K0 does not stabilize"),
     ],
 )
 def test_bad_cases(kwargs, error, match):
     case = kwargs.pop("case")
     with pytest.raises(error, match=match):
         from_andes(case, **kwargs)
+
+
+def test_machine_names_label_the_states(kundur):
+    # The file's state names use the machine names that --areas and the areas table use.
+    assert kundur.state_names[:2] == ("delta GENROU_1", "delta GENROU_2")
+    assert "omega GENROU_4" in kundur.state_names
+
+
+def test_own_k0_is_used(kundur):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mine = from_andes("kundur", K0=2 * kundur.K0)
+    np.testing.assert_allclose(mine.K0, 2 * kundur.K0)
+
+
+def test_k0_refusal_names_the_mode_and_only_applicable_advice():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(AssumptionError) as info:
+            from_andes("kundur", machines="full", inputs="exciter")
+    text = str(info.value)
+    assert "mostly in omega GENROU_1" in text and "--machines classical" in text
+    assert "--inputs exciter" not in text and "--inputs governor" in text
+
+
+def test_a_raw_case_without_its_dyr_says_so():
+    with pytest.raises(ModelError, match=r"give its dynamic data with --addfile"):
+        from_andes(andes.get_case("kundur/kundur.raw"))
 
 
 def test_unreadable_case_file(tmp_path):
