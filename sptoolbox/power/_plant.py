@@ -522,5 +522,6 @@ def from_andes(
         description=description, min_gap=min_gap, input_weight=input_weight, K0=K0,
         info={"case": case, "machines": machines, "inputs": inputs, "damping": damping,
               "pflow_iterations": lin.pflow_iterations, "method": method,
-              "areas_from": "chosen" if areas is None else "count" if isinstance(areas, int | np.integer) else "given", "k0_advice": "try " + "; or ".join(advice)},
+              "areas_from": "chosen" if areas is None else "count" if isinstance(areas, int | np.integer) else "given",
+              "k0_advice": "try " + "; or ".join(advice)},
     )
