@@ -375,7 +375,7 @@ power:
   k_zeta_k0: '0.186'
   k_zeta_learned: '0.222'
   k_zeta_open: '0.063'
-  kf_error: 'error: full.json: the split given by T inverts the time scales: its fast block''s slowest mode is 0.142 rad/s and the slow model''s fastest 4.049 rad/s (ratio 0.0351, need >= min_gap = 1.5); choose T (the slow states) again; 26 modes slower than the areas'' swing (4.05 rad/s) belong mostly to other states (TGOV1 LL_x, TGOV1 LAG_y, EXDC2 LL_x, GENROU e1q): the controllers'' and fluxes'' own dynamics are as slow as the areas'' swing, so centre-of-inertia states are not this model''s slow states; the classical machines (machines=''classical'', --machines classical) give the swing model slow coherency is defined on'
+  kf_error: 'error: full.json: the split given by T inverts the time scales: its fast block''s slowest mode is 0.142 rad/s and the slow model''s fastest 4.049 rad/s (ratio 0.0351, need >= min_gap = 1.5); 26 modes slower than the areas'' swing (4.05 rad/s) belong mostly to other states (TGOV1 LL_x, TGOV1 LAG_y, EXDC2 LL_x, GENROU e1q): the controllers'' and fluxes'' own dynamics are as slow as the areas'' swing, so centre-of-inertia states are not this model''s slow states; the classical machines (--machines classical) give the swing model slow coherency is defined on'
   kf_hz: 0.647 Hz
   kf_max_re: '-0.127'
   kf_states: '52'

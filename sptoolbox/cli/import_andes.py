@@ -18,13 +18,15 @@ CASES_HELP = "an ANDES case: kundur, ieee14, ieee39, npcc (stock cases shipped w
 
 def _areas_arg(text: str) -> int | list[list[str]]:
     """``--areas``: a count (``2``) or the areas themselves, machines by name (``G1,G2;G3,G4``)."""
-    if text.strip().isdigit():
+    if text.strip().lstrip("+-").isdigit():
         value = int(text)
         if value < 2:
             raise argparse.ArgumentTypeError(f"expected a number of areas >= 2 (or the areas by machine name); "
                                              f"got {text!r}")
         return value
     groups = [[g.strip() for g in part.split(",") if g.strip()] for part in text.split(";")]
+    if len(groups) == 1 and groups[0]:
+        raise argparse.ArgumentTypeError(f"expected at least 2 areas (separated by ';'); got one: {text!r}")
     if len(groups) < 2 or any(not g for g in groups):
         raise argparse.ArgumentTypeError(
             f"expected a number of areas or machine names per area, e.g. 'GENROU_1,GENROU_2;GENROU_3,GENROU_4'; "

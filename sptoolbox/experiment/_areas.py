@@ -338,7 +338,9 @@ def best_area_gain(plant: Plant, K_start: np.ndarray, *, max_iter: int = 500) ->
     # Optimal: the (scaled, relative) gradient vanishes; L-BFGS-B's own flag also fails when the line search
     # cannot improve a cost already flat to rounding, which is an optimum too.
     gradient = float(np.max(np.abs(cost(res.x)[1]))) if np.isfinite(J) else float("inf")
-    ok = bool(np.isfinite(J) and J <= J0 * (1 + 1e-12) and gradient < 1e-6)
+    # 1e-5 of the start's cost per unit (scaled) gain: L-BFGS-B's line search stops near there on large plants
+    # (NPCC's 96 states: 1.7e-6) although the cost no longer moves in its printed digits.
+    ok = bool(np.isfinite(J) and J <= J0 * (1 + 1e-12) and gradient < 1e-5)
     return {"status": "optimal" if ok else f"not_converged: {res.message} (gradient {gradient:.3g})",
             "K": K if ok else None, "J": float(J) if ok else None, "iterations": int(res.nit),
             "method": "L-BFGS-B from the blocks of Kbar (or of K0), full-plant cost"}
@@ -384,8 +386,10 @@ def judge_areas(plant: Plant, K: np.ndarray) -> Verdict:
     # The structured optimum starts from Kbar's blocks (whatever the reference), else from the diagonal of K0.
     start = blocks if np.isfinite(J_blocks) else np.where(mask, np.asarray(d.K0 if d.K0 is not None else blocks),
                                                           0.0)
+    started = time.perf_counter()
     opt = best_area_gain(plant, start)
     structured = {"status": opt["status"], "K": None if opt["K"] is None else opt["K"].tolist(), "J": opt["J"],
+                  "seconds": time.perf_counter() - started,  # a search on the full plant: the run's slow part
                   "K_rel": None if opt["K"] is None else float(np.linalg.norm(K - opt["K"])
                                                                / np.linalg.norm(opt["K"])),
                   "method": opt["method"]}
@@ -443,6 +447,11 @@ def _prepare(plant: Plant, settings: LearningSettings, options: dict[str, Any]) 
         setup.parts["areas"] = tuple(areas)
         setup.parts["K0_blocks"] = K0_blocks
         return setup
+    with_power = [a.name for a in areas if getattr(a, "power", None) is not None]
+    if with_power and len(with_power) < len(areas):
+        warn(f"only {', '.join(with_power)} of the areas have a power row; the areas learn from their own angle and "
+             f"speed alone, the power rows unused (give every area its power row, or none: missing in "
+             f"{', '.join(a.name for a in areas if getattr(a, 'power', None) is None)})", WeakSeparationWarning)
     mismatch, coupled, alone = area_coupling(plant)
     if mismatch > AREA_COUPLING_WARN:
         warn(

@@ -485,7 +485,9 @@ def build_data_matrices(
         used = slice(i0, ends[-1] + 1)
         band = _bandwidth(us[used], h)
         span_dims = band * duration / np.pi
-        if ws is not None and _is_linear_feedback(ys[used], ws[used]):
+        if ws is not None and np.any(np.linalg.norm(ws[used], axis=0) == 0):
+            hint = "a column of w is zero over the record: it carries nothing; give the measured signal or leave w out"
+        elif ws is not None and _is_linear_feedback(ys[used], ws[used]):
             hint = (
                 f"w is a fixed linear function of {signal_name}: it carries nothing the signal does not, and its "
                 f"products duplicate those of {signal_name}; learn without w"

@@ -59,6 +59,9 @@ def _power_row(value: Any, n_states: int | None, where: str) -> tuple[float, ...
     """An area's ``power`` row: ``n_states`` finite numbers (a row on ``x``)."""
     if isinstance(value, list | tuple) and value and all(_finite(v) for v in value) and (
             n_states is None or len(value) == n_states):
+        if not any(float(v) != 0.0 for v in value):
+            raise ModelFileError(f"{where}: power is all zeros: the area's power output would be the constant 0 "
+                                 "(give its row, or leave power out)")
         return tuple(float(v) for v in value)
     size = "n" if n_states is None else str(n_states)
     if not isinstance(value, list | tuple):
@@ -96,7 +99,7 @@ def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str,
         if unknown or missing:
             raise ModelFileError(
                 f"{where}: " + (f"unknown key {unknown[0]!r}" if unknown else f"missing key {missing[0]!r}")
-                + "; expected name, machines (optional), slow, inputs, power (optional)"
+                + "; expected name (optional), machines (optional), slow, inputs, power (optional)"
             )
         name = raw.get("name", f"area{k + 1}")
         machines = raw.get("machines", [])
@@ -108,6 +111,17 @@ def check_areas(value: Any, *, n_slow: int, n_inputs: int, source: str,
         out.append(Area(name, tuple(machines), _indices(raw["slow"], "slow", where),
                         _indices(raw["inputs"], "inputs", where), power))
     for key, size, what in (("slow", n_slow, "slow states (rows of T)"), ("inputs", n_inputs, "inputs")):
+        # An index out of range or repeated is the fault of one area: name it.
+        seen_at: dict[int, int] = {}
+        for k, a in enumerate(out):
+            for i in getattr(a, key):
+                if not 0 <= i < size:
+                    raise ModelFileError(f"{source}: areas[{k}]: {key} index {i} is out of range; expected 0 .. "
+                                         f"{size - 1} ({size} {what})")
+                if i in seen_at:
+                    raise ModelFileError(f"{source}: areas[{k}]: {key} index {i} is also in areas[{seen_at[i]}]; "
+                                         f"each of the {what} belongs to one area")
+                seen_at[i] = k
         flat = sorted(i for a in out for i in getattr(a, key))
         if flat != list(range(size)):
             raise ModelFileError(

@@ -90,10 +90,12 @@ def _given_split_rates(Ah: np.ndarray, r: int, lam: np.ndarray, *, min_gap: floa
     # min_gap would otherwise accept a slow model faster than the modes it neglects.
     if w_slow > 0 and not (w_fast >= min_gap * w_slow and w_fast >= w_slow):
         inverted = w_fast < w_slow
+        need = (f"below 1, refused whatever min_gap (now {min_gap:g})" if inverted and min_gap < 1 else
+                f"need >= min_gap = {min_gap:g}")
         raise AssumptionError(
             f"the split given by T {'inverts' if inverted else 'does not separate'} the time scales: its fast "
             f"block's slowest mode is {w_fast:.4g} rad/s and the slow model's fastest {w_slow:.4g} rad/s (ratio "
-            f"{w_fast / w_slow:.3g}, need >= min_gap = {min_gap:g}); choose T (the slow states) again"
+            f"{w_fast / w_slow:.3g}, {need}); choose T (the slow states) again"
             + ("" if inverted else ", or set min_gap lower (model file key, or --min-gap) to accept a weaker split")
         )
     mismatch = slow_mode_mismatch(lam_slow, lam)

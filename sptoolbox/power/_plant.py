@@ -160,7 +160,7 @@ class PowerPlant:
                 raise
             blockers = slow_model_blockers(self)
             if blockers:
-                raise type(exc)(f"{text}; {blockers}") from None
+                raise type(exc)(f"{text.split('; choose T (the slow states) again')[0]}; {blockers}") from None
             raise type(exc)(_import_advice(text, self)) from None
 
     def closed_loop(self, K: Any) -> np.ndarray:
@@ -237,8 +237,7 @@ def slow_model_blockers(plant: PowerPlant, top: int = 4) -> str:
     return (f"{int(np.count_nonzero(slow))} modes slower than the areas' swing ({w:.3g} rad/s) "
             f"belong mostly to other states ({', '.join(names)}): the controllers' and fluxes' own dynamics are "
             "as slow as the areas' swing, so centre-of-inertia states are not this model's slow states; the "
-            "classical machines (machines='classical', --machines classical) give the swing model slow coherency "
-            "is defined on")
+            "classical machines (--machines classical) give the swing model slow coherency is defined on")
 
 
 def initial_area_gain(A: np.ndarray, B: np.ndarray, T: np.ndarray, M_area: np.ndarray, omega_s: float, *,
@@ -505,9 +504,8 @@ def from_andes(
     # Only the advice that applies to this import (what was asked for is not suggested again).
     advice = []
     if machines == "full":
-        advice.append("the classical machines (--machines classical)")
-        kinds = ("exciter", "governor", "power") if lin.reducible else ("power",)
-        advice += [f"--inputs {k}" for k in kinds if k != inputs]
+        # The one combination that holds on every stock case; other input kinds on a full model are untested here.
+        advice.append("the classical machines with power inputs (--machines classical --inputs power)")
     elif damping is None:
         advice.append("damping for the classical machines (--damping D > 0, e.g. 0.5; you kept the case's D)")
     advice.append("your own stabilizing K0 (from_andes(..., K0=...) in Python)")

@@ -72,11 +72,14 @@ def test_refusals_are_one_line_exit_2_and_write_nothing(capsys, tmp_path, argv, 
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
-def test_one_area_is_refused_by_the_parser(capsys, tmp_path):
+@pytest.mark.parametrize(("areas", "match"), [("1", "expected a number of areas >= 2"),
+                                             ("-1", "expected a number of areas >= 2"),
+                                             ("GENROU_1,GENROU_2,GENROU_3,GENROU_4", "expected at least 2 areas")])
+def test_one_area_is_refused_by_the_parser(capsys, tmp_path, areas, match):
     with pytest.raises(SystemExit) as info:
-        main(["import-andes", "kundur", "--areas", "1", "--out", str(tmp_path / "k.json")])
+        main(["import-andes", "kundur", "--areas", areas, "--out", str(tmp_path / "k.json")])
     assert info.value.code == 2
-    assert "expected a number of areas >= 2" in capsys.readouterr().err
+    assert match in capsys.readouterr().err
 
 
 def test_missing_output_folder_is_refused_before_andes_runs(capsys, tmp_path):

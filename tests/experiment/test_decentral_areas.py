@@ -216,3 +216,18 @@ def test_measured_power_k0_must_stabilize_each_area_model():
         with pytest.raises(ModelError, match=r"^area area1: its block of K0 does not stabilize the area's own "
                            r"model \(max Re eig [0-9.e-]+\); give a K0 whose area blocks stabilize each area$"):
             run_experiment(plant, "decentral")
+
+
+def test_power_in_some_areas_only_is_warned(tmp_path):
+    data = json.loads(KUNDUR.read_text())
+    del data["areas"][1]["power"]
+    path = tmp_path / "half.json"
+    path.write_text(json.dumps(data))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plant = load_model(path)
+    with pytest.warns(WeakSeparationWarning, match=r"only area1 of the areas have a power row.* missing in area2"):
+        try:
+            run_learning(plant, "decentral", LearningSettings(n_intervals=300))
+        except ConvergenceError:  # without the power rows the areas fail, as documented
+            pass

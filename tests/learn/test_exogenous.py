@@ -104,3 +104,9 @@ def test_w_rows_must_match(traj):
     t, y, u, w = _signals(traj)
     with pytest.raises(DataError, match=r"w has 10 rows but t has 3001 samples"):
         build_data_matrices(t, y, u, w=w[:10], interval=0.1)
+
+
+def test_a_zero_w_is_named_as_the_cause(traj):
+    t, y, u, _ = _signals(traj)
+    with pytest.raises(RankError, match=r"a column of w is zero over the record"):
+        build_data_matrices(t, y, u, w=np.zeros((t.size, 1)), interval=0.1)

@@ -106,7 +106,8 @@ def test_a_given_T_that_inverts_the_time_scales_is_refused_with_both_figures():
                        r"min_gap = 1\.5\)"):
         decompose(A, B, T=T_fast)
     # Whatever min_gap says: below 1 it would otherwise accept a slow model ten times faster than its fast block.
-    with pytest.raises(AssumptionError, match=r"inverts the time scales: .*need >= min_gap = 0\.05"):
+    with pytest.raises(AssumptionError, match=r"inverts the time scales: .*ratio 0\.1, below 1, refused whatever "
+                       r"min_gap \(now 0\.05\)"):
         decompose(A, B, T=T_fast, min_gap=0.05)
 
 

@@ -127,8 +127,9 @@ def test_k0_refusal_names_the_mode_and_only_applicable_advice():
         with pytest.raises(AssumptionError) as info:
             from_andes("kundur", machines="full", inputs="exciter")
     text = str(info.value)
-    assert "mostly in omega GENROU_1" in text and "--machines classical" in text
-    assert "--inputs exciter" not in text and "--inputs governor" in text
+    assert "mostly in omega GENROU_1" in text
+    # Only the combination that works is suggested, not the input kinds that fail on this case too.
+    assert "--machines classical --inputs power" in text and "--inputs governor" not in text
 
 
 def test_a_raw_case_without_its_dyr_says_so():

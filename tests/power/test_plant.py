@@ -69,7 +69,8 @@ def test_no_stabilizing_initial_gain_names_the_modes(two_area):
     ("areas", "match"),
     [
         ([{"slow": [0, 1], "inputs": [0]}], "each of the 4 slow states"),
-        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 3], "inputs": [0]}], "each of the 2 inputs"),
+        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 3], "inputs": [0]}], r"areas\[1\]: inputs index 0 is also"),
+        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 3], "inputs": []}], "non-empty list"),
         ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 3]}], "missing key 'inputs'"),
         ([{"slow": [0, 1], "inputs": [0], "colour": 1}, {"slow": [2, 3], "inputs": [1]}], "unknown key 'colour'"),
         ([{"slow": [0, 1.5], "inputs": [0]}, {"slow": [2, 3], "inputs": [1]}], "0-based integer"),
@@ -77,6 +78,11 @@ def test_no_stabilizing_initial_gain_names_the_modes(two_area):
         ([{"slow": [0, 1], "inputs": [0], "machines": ["G1"]}, {"slow": [2, 3], "inputs": [1], "machines": ["G1"]}],
          "machine 'G1' is in areas"),
         ("area1", "non-empty list"),
+        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 7], "inputs": [1]}],
+         r"areas\[1\]: slow index 7 is out of range; expected 0 \.\. 3"),
+        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [1, 2, 3], "inputs": [1]}],
+         r"areas\[1\]: slow index 1 is also in areas\[0\]"),
+        ([{"slow": [0, 1], "inputs": [0]}, {"slow": [2, 3], "inputs": [5]}], r"areas\[1\]: inputs index 5 is out"),
     ],
 )
 def test_bad_areas_in_a_model_file(two_area, areas, match):
@@ -124,6 +130,7 @@ def test_area_power_rows_make_each_area_model_exact(two_area, tmp_path):
     ("power", "match"),
     [
         ([0.0] * 7, r"areas\[0\]: power must be a list of 8 finite numbers .* found 7 entries"),
+        ([0.0] * 8, r"areas\[0\]: power is all zeros"),
         ([0.0] * 7 + [float("nan")], r"power must be a list of 8 finite numbers .* found 8 entries, one of them nan"),
         ([0.0] * 7 + [True], "one of them True"),
         ("w", r"found 'w'"),
