@@ -547,6 +547,15 @@ def _power() -> dict[str, str]:
         cheap, _ = run("learn", "npcc_r.json", cwd=folder)
         out["n_r_gap"] = pct2(cheap["gap"]["K_rel"])
         K_cheap = np.asarray(cheap["K"])
+        # The decentralized design on NPCC's two areas, each with its power output.
+        ndec, _ = run("learn", "npcc.json", "--learner", "decentral", cwd=folder)
+        out["nd_iterations"] = str(ndec["iterations"])
+        out["nd_stable"] = str(ndec["certificate"]["stable"])
+        out["nd_J"] = f"{ndec['J_on_full']:.4g}"
+        out["nd_J_blocks"] = f"{ndec['reference']['blocks_of_Kbar']['J_on_full']:.4g}"
+        out["nd_J_central"] = f"{ndec['reference']['centralized']['J_on_full']:.4g}"
+        best = ndec["reference"]["structured"]
+        out["nd_J_best"] = f"{best['J']:.4g}" if best["J"] is not None else best["status"]
         learn, _ = run("learn", "npcc.json", cwd=folder)
         (folder / "nrun.json").write_text(json.dumps(learn), encoding="utf-8")
         cert, _ = run("certify", "npcc.json", "--gain", "nrun.json", cwd=folder)

@@ -402,6 +402,12 @@ power:
   n_zeta_k0: '0.456'
   n_zeta_learned: '0.174'
   n_zeta_open: '0.170'
+  nd_J: '1.299e+06'
+  nd_J_best: '1.218e+06'
+  nd_J_blocks: '1.543e+06'
+  nd_J_central: '1.139e+06'
+  nd_iterations: '6'
+  nd_stable: 'True'
   nf_ctrb: 1e-15
   nf_max_re: '0.0112'
   nf_second_re: '-0.059'
