@@ -464,6 +464,56 @@ class NeuroAdaptiveObserver(Estimator):
         ode = ca.vertcat(dxh, ca.reshape(dW, -1, 1), ca.reshape(dV, -1, 1))
         return w, t, offset, ode
 
+    def initial_state(self, n_inputs: int) -> np.ndarray:
+        """The observer's initial state ``[x_hat(0); vec W(0); vec V(0)]`` (column-major), as :meth:`fit` starts.
+
+        ``x_hat(0)`` is ``x0_hat`` (default zeros), ``W(0) = 0`` and ``V(0)`` the seeded normal draw: the same
+        numbers on every call with the same ``seed``, so a simulation that runs the observer online (the
+        observer-in-the-loop closed loop of ``sptoolbox.experiment``) starts it exactly as learning did.
+
+        Parameters
+        ----------
+        n_inputs : int
+            Input columns ``m``.
+
+        Returns
+        -------
+        ndarray of shape (n + n k + k (n + m),)
+        """
+        d = self.validate(n_inputs=n_inputs)
+        n, k = d.n_states, int(self.hidden_units)
+        x0 = np.zeros(n) if self.x0_hat is None else np.asarray(self.x0_hat, dtype=float).ravel()
+        if x0.shape != (n,) or not np.all(np.isfinite(x0)):
+            raise DimensionError(f"x0_hat must be a finite vector of length {n}; got shape {x0.shape}")
+        rng = np.random.default_rng(self.seed)
+        V0 = float(self.weight_scale) * rng.standard_normal((k, n + n_inputs))
+        return np.concatenate([x0, np.zeros(n * k), V0.ravel(order="F")])
+
+    def ode_function(self, n_inputs: int) -> Any:
+        """The observer's ODE as a CasADi function ``f(w, q, u) -> w'``, the one :meth:`fit` integrates.
+
+        For simulations in which ``q`` and ``u`` are not a record but depend on a simulated plant and on the
+        estimate itself (the observer in the feedback loop); ``w`` is laid out as in :meth:`initial_state`.
+
+        Parameters
+        ----------
+        n_inputs : int
+            Input columns ``m``.
+
+        Returns
+        -------
+        casadi.Function
+            Inputs ``w`` (n_w,), ``q`` (p,), ``u`` (m,); output ``w'`` (n_w,). MX-based.
+        """
+        import casadi as ca
+
+        d = self.validate(n_inputs=n_inputs)
+        q = ca.MX.sym("q", d.n_outputs)
+        u = ca.MX.sym("u", n_inputs)
+        # The record is replaced by free symbols: the expression then does not depend on time.
+        w, _, _, ode = self._rhs(d, n_inputs, lambda _t: ca.vertcat(q, u))
+        return ca.Function("observer_ode", [w, q, u], [ode], ["w", "q", "u"], ["dw"])
+
     def fit(self, t: Any, q: Any, u: Any) -> NeuroAdaptiveObserver:
         """Run the observer over a record ``(t, q, u)``.
 
@@ -501,12 +551,10 @@ class NeuroAdaptiveObserver(Estimator):
         if qs.shape[1] != d.n_outputs:
             raise DataError(f"q has {qs.shape[1]} column(s); C has {d.n_outputs} row(s) (one per measured output)")
         n, m, k = d.n_states, us.shape[1], int(self.hidden_units)
-        x0 = np.zeros(n) if self.x0_hat is None else np.asarray(self.x0_hat, dtype=float).ravel()
-        if x0.shape != (n,) or not np.all(np.isfinite(x0)):
-            raise DimensionError(f"x0_hat must be a finite vector of length {n}; got shape {x0.shape}")
-        rng = np.random.default_rng(self.seed)
-        V0 = float(self.weight_scale) * rng.standard_normal((k, n + m))
-        W0 = np.zeros((n, k))
+        w0 = self.initial_state(m)
+        x0 = w0[:n]
+        W0 = w0[n : n + n * k].reshape((n, k), order="F")
+        V0 = w0[n + n * k :].reshape((k, n + m), order="F")
         run = self._integrate(d, t_arr, h, qs, us, x0, W0, V0)
         self.design_ = d
         self.t_ = t_arr.copy()
