@@ -62,8 +62,9 @@ def _plant(name: str) -> Any:
 
 
 #: Keys added to the summary since it was recorded (the gain's uncertainty; the band as designed and as drawn and
-#: the rule behind the defaults): additions only, every recorded key keeps its place and value.
-ADDED = {"uncertainty", "band_drawn", "band_designed", "rule", "J_convention", "rms_per_input"}
+#: the rule behind the defaults; the output learner's observer-in-the-loop simulation): additions only, every
+#: recorded key keeps its place and value.
+ADDED = {"uncertainty", "band_drawn", "band_designed", "rule", "J_convention", "rms_per_input", "closed_loop"}
 
 
 def _same(before: Any, after: Any, path: str = "") -> None:
@@ -105,7 +106,7 @@ def test_registry_reproduces_the_former_workflows(case):
     run = run_experiment(_plant(plant_name), learner, LearningSettings(n_intervals=n))
     after = run.to_dict()
     timings = after.pop("timings")
-    assert [k for k in timings if k != "uncertainty_s"] == before["timing_keys"]
+    assert [k for k in timings if k not in ("uncertainty_s", "closed_loop_s")] == before["timing_keys"]
     _same({k: v for k, v in before.items() if k != "timing_keys"}, after)
     dim, m = learner_spec(run.plant, learner).prepare(run.plant, LearningSettings(n_intervals=n), {}).dims
     assert after["unknowns"] == n_unknowns(dim, m)

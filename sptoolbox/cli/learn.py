@@ -270,6 +270,13 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         rows.append(("observer", f"slow / fast RMS error {_fmt(o['rms_error_slow'])} / {_fmt(o['rms_error_fast'])} "
                      f"(learning window), first {o['transient_discarded_s']:.3g} s dropped, {o['hidden_units']} "
                      f"hidden units; prior {o['prior'].split(':')[0]}"))
+    if "closed_loop" in data:
+        c = data["closed_loop"]
+        verdict = "stable" if c["stable"] else "NOT stable" + (f" ({c['failure']})" if c["failure"] else "")
+        gap = "" if c["J_rel_gap"] == "inf" else f" ({100 * c['J_rel_gap']:+.2g} %)"
+        rows.append(("observer in the loop", f"u = -K T x_hat over {c['horizon']:g} s from x0: {verdict} (simulated "
+                     f"decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with u = -K T x{gap}, slow-state "
+                     f"RMS gap {_fmt(c['rms_gap'])}"))
     t = data["timings"]
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"
                  + (f" (observer {t['observe_s']:.3f} s)" if "observe_s" in t else "")))

@@ -36,6 +36,7 @@ from ._network import (
     network_band,
     reduced_experiment_system,
 )
+from ._observer_loop import ObserverLoop, closed_loop_horizon, simulate_observer_loop
 from ._output import (
     NetworkOutputLearner,
     make_observer,
@@ -84,12 +85,14 @@ __all__ = [
     "LearningSettings",
     "NetworkLearner",
     "NetworkOutputLearner",
+    "ObserverLoop",
     "ObserverSettings",
     "OutputLearningRun",
     "Prior",
     "Setup",
     "Verdict",
     "boundary_layer",
+    "closed_loop_horizon",
     "default_record",
     "closed_loop_margin",
     "design_quiet_exploration",
@@ -116,5 +119,6 @@ __all__ = [
     "run_network_output_learning",
     "run_output_learning",
     "simulate_experiment",
+    "simulate_observer_loop",
     "sp_observer_prior",
 ]

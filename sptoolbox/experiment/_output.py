@@ -24,6 +24,7 @@ from ..learn import NeuroAdaptiveObserver, OutputFeedbackADP, kalman_observer_ga
 from ..models import Plant
 from ..sim import Trajectory
 from ._network import judge_network_verdict, network_band
+from ._observer_loop import ObserverLoop, closed_loop_horizon, simulate_observer_loop
 from ._run import Verdict
 from ._settings import LearningSettings, ObserverSettings
 from ._sp import judge_sp
@@ -320,6 +321,24 @@ def _judge_sp(plant: Plant, K: np.ndarray) -> Verdict:
     return judge_sp(plant, "slow", K)
 
 
+def _closed_loop_sp(plant: Plant, setup: Setup, est: OutputFeedbackADP, verdict: Verdict) -> ObserverLoop | None:
+    """``u = -K T x_hat`` with the learner's observer online, and ``u = -K T x``, from the design's ``x0``.
+
+    The observer starts as the learner's did (``x_hat(0) = 0``, ``W(0) = 0``, the seeded ``V(0)``) while the plant
+    starts at ``x0``: the loop goes through the observer's convergence transient, as a freshly started controller
+    would. The horizon is ten time constants of the slowest mode of ``A - B K T`` (:func:`closed_loop_horizon`).
+    None when the design table has no ``x0`` (the costs are then expectations over ``x0 ~ N(0, I)``, which one
+    simulation does not give).
+    """
+    p = setup.parts
+    d = plant.design
+    if d.x0 is None:
+        return None
+    horizon = closed_loop_horizon(np.inf if verdict.max_real_pole is None else verdict.max_real_pole)
+    return simulate_observer_loop(p["A"], p["B"], p["T"], est.K_, p["Q"], p["R"], est.observer_, d.x0,
+                                  horizon=horizon, start="initial")
+
+
 def _judge_network(learner: NetworkOutputLearner) -> Any:
     def judge_gain(plant: Any, K: np.ndarray) -> Verdict:
         return judge_network_verdict(plant, learner, K)
@@ -329,9 +348,9 @@ def _judge_network(learner: NetworkOutputLearner) -> Any:
 
 OUTPUT_SPECS = (
     LearnerSpec(name="output", family="sp", kind="output", prepare=_prepare_sp, band=_band_sp, simulate=_simulate,
-                fit=_fit, judge=_judge_sp,
+                fit=_fit, judge=_judge_sp, closed_loop=_closed_loop_sp,
                 description="Algorithm 2: the slow state estimated from q = C x by the neuro-adaptive observer; "
-                "judged against Kbar"),
+                "judged against Kbar; then simulated with the observer in the loop"),
     *(LearnerSpec(name=f"output-{learner}", family="network", kind=f"output-{learner}",
                   prepare=_prepare_network(learner), band=_band_network(learner), simulate=_simulate, fit=_fit,
                   judge=_judge_network(learner), description=description)

@@ -147,12 +147,14 @@ def run_experiment(
     settings : LearningSettings, optional
     **options
         Learner options: ``observer_settings`` (:class:`ObserverSettings`; output learners), and for the network
-        output learners ``C`` (measurement matrix, shape (q, n s)), ``intra_error``, ``inter_error``.
+        output learners ``C`` (measurement matrix, shape (q, n s)), ``intra_error``, ``inter_error``;
+        ``closed_loop=False`` skips the observer-in-the-loop simulation of the SP output learner.
 
     Returns
     -------
     LearningRun
-        An :class:`OutputLearningRun` (with ``observer``) for the output learners.
+        An :class:`OutputLearningRun` (with ``observer``) for the output learners; for the SP one also with
+        ``closed_loop`` (the learned gain on the observer's estimate, simulated: :func:`simulate_observer_loop`).
 
     Raises
     ------
@@ -208,6 +210,10 @@ def run_experiment(
             f"{verdict.max_real_pole:.4g}): do not apply it; see the uncertainty and the settings that were used",
             SptoolboxWarning)
     uncertainty, seconds = gain_uncertainty(est, settings)
+    closed_loop, t3 = None, time.perf_counter()
+    if spec.closed_loop is not None and options.get("closed_loop", True):
+        closed_loop = spec.closed_loop(plant, setup, est, verdict)
+    loop_seconds = time.perf_counter() - t3
     common = dict(learner=est, learner_kind=spec.kind, trajectory=traj, plant=plant, settings=settings,
                   exploration=exploration, discard=discard, uncertainty=uncertainty, notes=setup.notes,
                   **verdict.as_dict())
@@ -217,9 +223,11 @@ def run_experiment(
         timings = {"simulate_s": t1 - t0, "observe_s": est.observe_time_, "learn_s": (t2 - t1) - est.observe_time_}
     if uncertainty is not None:
         timings["uncertainty_s"] = seconds
+    if closed_loop is not None:
+        timings["closed_loop_s"] = loop_seconds
     if observer is None:
         return LearningRun(timings=timings, **common)
-    return OutputLearningRun(timings=timings, observer=observer, **common)
+    return OutputLearningRun(timings=timings, observer=observer, closed_loop=closed_loop, **common)
 
 
 def gain_uncertainty(est: Any, settings: LearningSettings) -> tuple[GainUncertainty | None, float]:

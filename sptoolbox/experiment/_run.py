@@ -203,15 +203,22 @@ class OutputLearningRun(LearningRun):
     ----------
     observer : dict
         What :meth:`to_dict` reports under ``observer`` (keys documented in docs/cli.md).
+    closed_loop : ObserverLoop or None
+        The learned gain applied to the observer's estimate, ``u = -K T x_hat``, and to the true slow state,
+        simulated from the design's ``x0`` (:func:`~sptoolbox.experiment.simulate_observer_loop`); SP plants
+        only (None for networks, or with ``closed_loop=False``). Reported under ``closed_loop``.
     """
 
     observer: dict[str, Any] = field(default_factory=dict)
+    closed_loop: Any = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary: the keys of ``sptoolbox learn --json`` plus ``observer``."""
+        """JSON-ready summary: the keys of ``sptoolbox learn --json`` plus ``observer`` (and ``closed_loop``)."""
         kind = self.learner_kind
         base_kind = {"output": "slow", "output-central": "central", "output-full": "full"}.get(kind, kind)
         out = LearningRun.to_dict(dataclasses.replace(self, learner_kind=base_kind))
         out["learner"] = kind
         out["observer"] = self.observer
+        if self.closed_loop is not None:
+            out["closed_loop"] = self.closed_loop.to_dict()
         return out

@@ -82,6 +82,9 @@ class LearnerSpec:
         ``fit(plant, setup, trajectory, settings, discard) -> (learner, observer summary or None)``.
     judge : callable
         ``judge(plant, K) -> Verdict``.
+    closed_loop : callable, optional
+        ``closed_loop(plant, setup, learner, verdict) -> result with to_dict()``: the learned controller simulated
+        as it would be applied (the output learner of SP plants: the observer in the loop); None for the rest.
     """
 
     name: str
@@ -93,3 +96,4 @@ class LearnerSpec:
     simulate: Callable[..., Any]
     fit: Callable[..., tuple[Any, dict[str, Any] | None]]
     judge: Callable[..., Any]
+    closed_loop: Callable[..., Any] | None = None
