@@ -23,6 +23,7 @@ This module uses the model (``A``, ``B``): it judges a learned controller, it is
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -213,7 +214,9 @@ def simulate_observer_loop(
         Z = np.hstack([z0[:, None], np.asarray(out["xf"])]).T  # (N, n + n_w + n)
         J_cum = np.asarray(out["qf"])[:, -1]
     except RuntimeError as exc:
-        failure = f"CVODES failed: {str(exc).strip().splitlines()[-1][:160]}"
+        raw = str(exc).strip().splitlines()[-1]
+        flag = re.search(r'returned "(\w+)"', raw)
+        failure = f"CVODES returned {flag.group(1)}" if flag else f"CVODES failed: {raw[:160]}"
     if failure is None and not np.all(np.isfinite(Z)):
         failure = "non-finite state"
     if failure is not None:
@@ -241,12 +244,15 @@ def _diverged(A: np.ndarray, B: np.ndarray, T: np.ndarray, K: np.ndarray, Q: np.
     W = T.T @ Q @ T + T.T @ K.T @ R @ K @ T
     # Van Loan: expm([[-Acl', W], [0, Acl]] H) = [[F11, F12], [0, F22]] with F22' F12 = int_0^H e^{Acl' t} W e^{Acl t}.
     M = np.block([[-Acl.T, W], [np.zeros((n, n)), Acl]])
-    E = scipy.linalg.expm(M * horizon)
-    gram = E[n:, n:].T @ E[:n, n:]
-    xs = np.array([scipy.linalg.expm(Acl * t) @ x0 for t in grid])
+    with np.errstate(all="ignore"):  # a loop unstable enough to defeat CVODES overflows here too: then inf
+        E = scipy.linalg.expm(M * horizon)
+        J_sf = float(x0 @ (E[n:, n:].T @ E[:n, n:]) @ x0)
+        xs = np.array([scipy.linalg.expm(Acl * t) @ x0 for t in grid])
+    if not math.isfinite(J_sf):
+        J_sf = math.inf
     nan = np.full_like(xs, np.nan)
     return ObserverLoop(
         t=grid, x=nan, x_hat=nan, u=np.full((grid.size, B.shape[1]), np.nan), x_state_feedback=xs,
-        u_state_feedback=-xs @ (K @ T).T, J=math.inf, J_state_feedback=float(x0 @ gram @ x0), rms_gap=math.inf,
+        u_state_feedback=-xs @ (K @ T).T, J=math.inf, J_state_feedback=J_sf, rms_gap=math.inf,
         decay=math.inf, stable=False, horizon=float(horizon), start=start, method=method, failure=failure,
     )  # fmt: skip

@@ -48,10 +48,24 @@ def test_output_learner_json(learned):
     assert set(d["timings"]) >= {"simulate_s", "observe_s", "learn_s"}
 
 
+def test_output_learner_closed_loop_json(learned):
+    # The learned gain with the observer in the loop (u = -K T x_hat), simulated from x0 = [1, 2, 1, 0]: the
+    # targets of docs/output.md#the-observer-in-the-loop.
+    _, d = learned
+    c = d["closed_loop"]
+    assert {"stable", "J", "J_state_feedback", "rms_gap", "horizon", "method", "criterion"} <= set(c)
+    assert c["stable"] is True and c["failure"] is None
+    assert abs(c["J"] / c["J_state_feedback"] - 1) <= 0.05 and c["rms_gap"] < 0.05
+    assert c["horizon"] >= 10 / abs(d["certificate"]["max_real_pole"])
+    assert c["J_state_feedback"] == pytest.approx(d["J_on_full"], rel=1e-6)
+    assert "closed_loop_s" in d["timings"]
+
+
 def test_output_learner_table(capsys):
     code, out, err = run(capsys, "learn", "chow-kokotovic-output", "--learner", "output", "--samples", "400")
     assert code == 0, err
     assert "observer" in out and "slow / fast RMS error" in out and "Algorithm 2" in out
+    assert "observer in the loop" in out and "u = -K T x_hat over" in out and "with u = -K T x" in out
 
 
 def test_paper_prior_fails_with_one_line(capsys):
