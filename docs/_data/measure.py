@@ -630,6 +630,46 @@ def _output():
         "max_real_pole": f"{run.to_dict()['certificate']['max_real_pole']:.3f}",
         "poles": ", ".join(f"{p[0]:.1f}" + (f" ± {abs(p[1]):.1f}j" if p[1] > 0 else "")
                            for p in poles if p[1] >= 0),
+        **_observer_loop(run),
+    }
+
+
+def _observer_loop(run: Any) -> dict[str, str]:
+    """The learned gain with the observer in the loop (run.closed_loop), and where its extra cost comes from."""
+    from scipy.integrate import cumulative_trapezoid
+
+    from sptoolbox.experiment import simulate_observer_loop
+
+    loop = run.closed_loop
+    s, d = run.plant.system, run.plant.design
+    T = s.T
+
+    def stage(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        y = x @ T.T
+        return np.einsum("ij,jk,ik->i", y, d.Q, y) + np.einsum("ij,jk,ik->i", u, d.R, u)
+
+    # The cost excess of the observer loop over the true-state loop, accumulated in time (trapezoid on the grid).
+    excess = cumulative_trapezoid(stage(loop.x, loop.u) - stage(loop.x_state_feedback, loop.u_state_feedback),
+                                  loop.t, initial=0.0)
+    early = excess[np.searchsorted(loop.t, 0.2)] / excess[-1]
+    late = loop.t >= run.discard
+    err_late = float(np.sqrt(np.mean(np.sum(((loop.x - loop.x_hat)[late] @ T.T) ** 2, axis=1))))
+    y_rms = float(np.sqrt(np.mean(np.sum((loop.x_state_feedback @ T.T) ** 2, axis=1))))
+    full = s.full()
+    learned = simulate_observer_loop(full.A, full.B, T, run.learner.K_, d.Q, d.R, run.learner.observer_, d.x0,
+                                     horizon=loop.horizon, start="learned")
+    return {
+        "loop_J": f"{loop.J:.4g}",
+        "loop_J_sf": f"{loop.J_state_feedback:.4g}",
+        "loop_J_gap": pct(loop.J / loop.J_state_feedback - 1, 1),
+        "loop_J_gap_learned": pct(learned.J / learned.J_state_feedback - 1, 1),
+        "loop_excess_early": pct(early, 0),
+        "loop_rms_gap": f"{loop.rms_gap:.2g}",
+        "loop_rms_gap_rel": pct(loop.rms_gap / y_rms, 1),
+        "loop_y_rms": f"{y_rms:.2g}",
+        "loop_err_late": f"{err_late:.1g}",
+        "loop_horizon": f"{loop.horizon:g} s",
+        "loop_decay": sci(loop.decay, 1),
     }
 
 

@@ -232,6 +232,17 @@ output:
   K: '[3.1439, 1.9939]'
   K_rel: 0.50 %
   law: '0.00055'
+  loop_J: '7.95'
+  loop_J_gap: 2.1 %
+  loop_J_gap_learned: 2.1 %
+  loop_J_sf: '7.784'
+  loop_decay: 2e-5
+  loop_err_late: '0.0007'
+  loop_excess_early: 102 %
+  loop_horizon: 18.7 s
+  loop_rms_gap: '0.0028'
+  loop_rms_gap_rel: 1.9 %
+  loop_y_rms: '0.15'
   max_real_pole: '-0.535'
   max_slow: '0.040'
   poles: -28.5, -82.0, -149.5 ± 7.9j

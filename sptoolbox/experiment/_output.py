@@ -10,7 +10,9 @@ Behaviour policy and why no coupled plant/observer simulation is needed: the exp
 design table applied to the least-squares state ``C^+ q``), checked to stabilize the plant. The input never
 depends on the estimate, so the plant is simulated exactly (matrix exponentials, :func:`sptoolbox.sim.simulate`)
 and the observer runs over the record afterwards, as it would over logged data; the nonlinear, stiff
-observer/weight ODE is integrated by CasADi's CVODES inside the observer.
+observer/weight ODE is integrated by CasADi's CVODES inside the observer. Only after learning, to judge the
+controller as it would be applied (``u = -K T x_hat``), are the plant and the observer simulated together
+(:mod:`sptoolbox.experiment._observer_loop`).
 """
 
 from __future__ import annotations
