@@ -193,3 +193,45 @@ def check_k0(A, B, T, K0):
     """Largest real part of the full closed loop A - B K0 T (must be < 0)."""
     return float(np.max(np.linalg.eigvals(A - B @ K0 @ T).real))
 
+
+def script_arguments(doc, out, argv=None):
+    """``[--force] [--out FILE]`` of a plant script; ``None`` (after one ``error:`` line) when FILE exists."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--force", action="store_true", help="overwrite an existing model file")
+    ap.add_argument("--out", type=Path, default=out)
+    args = ap.parse_args(argv)
+    if args.out.exists() and not args.force:
+        print(f"error: {args.out} exists; pass --force to overwrite", file=sys.stderr)
+        return None
+    return args
+
+
+def coi_feedback(area_of, n_areas, angle, speed):
+    """K0 (machines x 2 areas, on y = T x of ``coi_map``): each machine feeds back its own area's COI angle and
+    speed with the gains ``angle`` and ``speed``."""
+    K0 = np.zeros((len(area_of), 2 * n_areas))
+    for i, a in enumerate(area_of):
+        K0[i, a] = angle
+        K0[i, n_areas + a] = speed
+    return K0
+
+
+def print_split(A, B, T, K0, *, slow_eigenvalues=False):
+    """What sptoolbox's ``decompose(A, B, T=T)`` makes of the plant: eps, the fast and slow models' eigenvalues."""
+    try:
+        from sptoolbox.models import decompose
+    except ImportError:  # pragma: no cover
+        print("sptoolbox not importable: eps estimate skipped")
+        return
+    dec = decompose(A, B, T=T)
+    print(f"sptoolbox decompose(A, B, T=T): eps_estimate = {dec.eps_estimate:.4f}, gap = {dec.gap:.3f}")
+    if slow_eigenvalues:
+        print("  slow eigenvalues (4 smallest |lambda|): " + ", ".join(f"{l:.4f}" for l in dec.slow_eigenvalues))
+    sp = dec.system
+    print("  eig(A22 / eps) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(sp.A22 / sp.eps)))
+    slow_sys = sp.slow()
+    print("  eig(As) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A)))
+    print("  eig(As - Bs K0) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A - slow_sys.B @ K0)))

@@ -38,7 +38,6 @@ Run: ``python examples/plants/make_kundur.py [--force]`` (writes next to this sc
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -47,6 +46,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _classical import (  # noqa: E402
     check_k0,
+    coi_feedback,
     coi_map,
     electrical_power,
     internal_emfs,
@@ -54,7 +54,9 @@ from _classical import (  # noqa: E402
     newton_raphson,
     numeric_K,
     print_modes,
+    print_split,
     reduced_admittance,
+    script_arguments,
     write_model,
 )
 
@@ -140,12 +142,8 @@ def build():
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--force", action="store_true", help="overwrite an existing model file")
-    ap.add_argument("--out", type=Path, default=OUT)
-    args = ap.parse_args(argv)
-    if args.out.exists() and not args.force:
-        print(f"error: {args.out} exists; pass --force to overwrite", file=sys.stderr)
+    args = script_arguments(__doc__, OUT, argv)
+    if args is None:
         return 2
 
     s = build()
@@ -171,10 +169,7 @@ def main(argv=None):
     A, B = s["A"], s["B"]
     M = s["M"]
     T = coi_map(M, [[0, 1], [2, 3]])
-    K0 = np.zeros((4, 4))
-    for i, a in enumerate([0, 0, 1, 1]):
-        K0[i, a] = K0_ANGLE
-        K0[i, 2 + a] = K0_SPEED
+    K0 = coi_feedback([0, 0, 1, 1], 2, K0_ANGLE, K0_SPEED)
     print_modes(A)
     print(f"K0 (hand-picked COI feedback): max Re eig(A - B K0 T) = {check_k0(A, B, T, K0):.4f}")
 
@@ -189,19 +184,7 @@ def main(argv=None):
                 state_names=state_names, input_names=input_names, slow_names=slow)
     print(f"wrote {args.out}")
 
-    try:
-        from sptoolbox.models import decompose
-    except ImportError:  # pragma: no cover
-        print("sptoolbox not importable: eps estimate skipped")
-        return 0
-    dec = decompose(A, B, T=T)
-    print(f"sptoolbox decompose(A, B, T=T): eps_estimate = {dec.eps_estimate:.4f}, gap = {dec.gap:.3f}")
-    print("  slow eigenvalues (4 smallest |lambda|): " + ", ".join(f"{l:.4f}" for l in dec.slow_eigenvalues))
-    sp = dec.system
-    print("  eig(A22 / eps) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(sp.A22 / sp.eps)))
-    slow_sys = sp.slow()
-    print("  eig(As) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A)))
-    print("  eig(As - Bs K0) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A - slow_sys.B @ K0)))
+    print_split(A, B, T, K0, slow_eigenvalues=True)
     return 0
 
 

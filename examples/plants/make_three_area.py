@@ -36,7 +36,6 @@ Run: ``python examples/plants/make_three_area.py [--force]`` (writes next to thi
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -45,6 +44,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _classical import (  # noqa: E402
     check_k0,
+    coi_feedback,
     coi_map,
     electrical_power,
     internal_emfs,
@@ -52,7 +52,9 @@ from _classical import (  # noqa: E402
     newton_raphson,
     numeric_K,
     print_modes,
+    print_split,
     reduced_admittance,
+    script_arguments,
     write_model,
 )
 
@@ -128,12 +130,8 @@ def build():
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--force", action="store_true", help="overwrite an existing model file")
-    ap.add_argument("--out", type=Path, default=OUT)
-    args = ap.parse_args(argv)
-    if args.out.exists() and not args.force:
-        print(f"error: {args.out} exists; pass --force to overwrite", file=sys.stderr)
+    args = script_arguments(__doc__, OUT, argv)
+    if args is None:
         return 2
 
     s = build()
@@ -157,10 +155,7 @@ def main(argv=None):
     A, B, M = s["A"], s["B"], s["M"]
     areas = [[k for k, m in enumerate(MACHINES) if m[6] == a] for a in range(3)]
     T = coi_map(M, areas)
-    K0 = np.zeros((6, 6))
-    for k, m in enumerate(MACHINES):
-        K0[k, m[6]] = K0_ANGLE
-        K0[k, 3 + m[6]] = K0_SPEED
+    K0 = coi_feedback([m[6] for m in MACHINES], 3, K0_ANGLE, K0_SPEED)
     print_modes(A)
     print(f"K0 (hand-picked COI feedback): max Re eig(A - B K0 T) = {check_k0(A, B, T, K0):.4f}")
 
@@ -174,18 +169,7 @@ def main(argv=None):
                 input_names=input_names, slow_names=slow)
     print(f"wrote {args.out}")
 
-    try:
-        from sptoolbox.models import decompose
-    except ImportError:  # pragma: no cover
-        print("sptoolbox not importable: eps estimate skipped")
-        return 0
-    dec = decompose(A, B, T=T)
-    sp = dec.system
-    print(f"sptoolbox decompose(A, B, T=T): eps_estimate = {dec.eps_estimate:.4f}, gap = {dec.gap:.3f}")
-    print("  eig(A22 / eps) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(sp.A22 / sp.eps)))
-    slow_sys = sp.slow()
-    print("  eig(As) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A)))
-    print("  eig(As - Bs K0) = " + ", ".join(f"{l:.4f}" for l in np.linalg.eigvals(slow_sys.A - slow_sys.B @ K0)))
+    print_split(A, B, T, K0)
     return 0
 
 
