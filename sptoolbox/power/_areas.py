@@ -107,12 +107,12 @@ def _slow_eigenpairs(M: np.ndarray, K: np.ndarray, k: int) -> tuple[np.ndarray, 
     return np.real(lam), V, asymmetry
 
 
-def default_area_count(M: np.ndarray, K: np.ndarray) -> int:
-    """The ``r`` (2 .. n/2) at the largest gap ``lambda_(r+1) / lambda_r`` of the spectrum of ``M^-1 K``."""
-    n = M.size
+def default_area_count(lam: np.ndarray) -> int:
+    """The ``r`` (2 .. n/2) at the largest gap ``lambda_(r+1) / lambda_r`` of the spectrum ``lam`` of ``M^-1 K``
+    (all ``n`` eigenvalues, ascending modulus)."""
+    n = lam.size
     if n < 4:
         return min(2, n)
-    lam, _, _ = _slow_eigenpairs(M, K, n)
     mods = np.abs(lam)
     rs = np.arange(2, n // 2 + 1)
     ratios = mods[rs] / np.maximum(mods[rs - 1], 1e-300)
@@ -173,13 +173,14 @@ def coherent_areas(
         raise ModelError(f"unknown coherency method {method!r}; expected 'chow' or 'kmeans'")
     M, K = network.M, network.K
     n = M.size
-    if r is None:
-        r = default_area_count(M, K)
-    if isinstance(r, bool) or not isinstance(r, int | np.integer) or not 2 <= r <= n:
+    if r is not None and (isinstance(r, bool) or not isinstance(r, int | np.integer) or not 2 <= r <= n):
         raise ModelError(f"the number of areas must be an integer from 2 to the number of machines {n}; found {r!r}")
-    r = int(r)
-    lam, V, asymmetry = _slow_eigenpairs(M, K, min(r + 1, n))
-    V = V[:, :r]
+    # One eigendecomposition serves both the default r and the grouping (eig computes every pair anyway).
+    lam_all, V_all, asymmetry = _slow_eigenpairs(M, K, n)
+    r = default_area_count(lam_all) if r is None else int(r)
+    if not 2 <= r <= n:  # a network of one machine has no second area to default to
+        raise ModelError(f"the number of areas must be an integer from 2 to the number of machines {n}; found {r}")
+    lam, V = lam_all[: min(r + 1, n)], V_all[:, :r]
     refs = _complete_pivoting_rows(V)
     Lg = V @ np.linalg.inv(V[refs])
     labels = np.argmax(Lg, axis=1)
