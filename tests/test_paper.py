@@ -36,3 +36,24 @@ def test_section_7_2_decentralized():
     # On the coupled network the learned gains track the best block-diagonal gain for the full cost
     assert r["K_rel_gap_structured"] < 0.03
     assert r["J_structured"] <= r["J_learned"] <= r["J_Kbar_alpha"]
+
+
+def test_section_7_3_output_feedback_in_its_own_loop():
+    from sptoolbox.paper import section_7_3
+
+    r, runs = section_7_3(return_runs=True)
+    # Section 7.3: the plant of 7.1 at eps = 0.01 with C = [1 1 0 0; 0 0 1 1], x0 = (1, 2, 1, 0)
+    assert runs["output"].plant.design.x0.tolist() == PAPER["7.3"]["x0"]
+    assert r["K_rel_gap"] < 0.02 and r["stable"]  # measured 0.5 % from Kbar
+    loop = r["closed_loop"]
+    # "the ADP controller using these estimates maintains closed-loop stability" (Section 7.3, Fig. 12)
+    assert loop["stable"] and abs(loop["J_rel_gap"]) < 0.05 and loop["rms_gap"] < 0.05
+
+
+def test_section_7_3_learns_from_the_papers_07_seconds():
+    from sptoolbox.paper import section_7_3
+
+    # Section 7.3: "Data is gathered for 0.7 s" at T = 0.01 s: 70 intervals are enough here too
+    r = section_7_3(n_intervals=70)
+    assert abs(r["exploration_time_s"] - PAPER["7.3"]["exploration_s"]) < 1e-9
+    assert r["K_rel_gap"] < 0.05 and r["stable"] and r["closed_loop"]["stable"]  # measured 2.4 %

@@ -176,7 +176,8 @@ class OutputFeedbackADP(OffPolicyADP):
         ConvergenceError
             The observer diverged, or the Kleinman iteration failed on the estimate (then the exception's
             ``estimation_error`` attribute holds the errors measured after the discard window, as
-            ``estimation_error_`` would).
+            ``estimation_error_`` would, ``observer`` the fitted observer with its estimate ``x_hat_``,
+            ``trajectory`` the record and ``discard`` the seconds dropped).
         """
         start = time.perf_counter()
         self._validate_params()
@@ -219,6 +220,10 @@ class OutputFeedbackADP(OffPolicyADP):
                 f"learning from the observer's estimate failed (output RMS error {err['rms_output']:.3g}{slow}): "
                 f"{exc}", exc.history)
             failure.estimation_error = err  # type: ignore[attr-defined]
+            # The estimate is kept for diagnosis (what a failed design learned from: figures, the true-state refit).
+            failure.observer = observer  # type: ignore[attr-defined]
+            failure.trajectory = trajectory  # type: ignore[attr-defined]
+            failure.discard = discard  # type: ignore[attr-defined]
             raise failure from None
 
         for name in ("K_", "P_", "history_", "n_iter_", "converged_", "n_samples_", "unknowns_", "rank_",

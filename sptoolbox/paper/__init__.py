@@ -10,7 +10,8 @@ from ._constants import PAPER as PAPER
 from ._constants import PAPER_7_2_COSTS as PAPER_7_2_COSTS
 from ._section7 import section_7_1 as section_7_1
 from ._section7 import section_7_2 as section_7_2
+from ._section7 import section_7_3 as section_7_3
 from ._section7 import table_1 as table_1
 from ._section7 import table_2 as table_2
 
-__all__ = ["PAPER", "section_7_1", "table_1", "section_7_2", "table_2"]
+__all__ = ["PAPER", "section_7_1", "table_1", "section_7_2", "section_7_3", "table_2"]

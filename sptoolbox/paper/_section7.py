@@ -13,7 +13,7 @@ import numpy as np
 
 from ._constants import PAPER, PAPER_7_2_COSTS
 
-__all__ = ["section_7_1", "table_1", "section_7_2", "table_2"]
+__all__ = ["section_7_1", "table_1", "section_7_2", "section_7_3", "table_2"]
 
 
 def section_7_1(
@@ -194,8 +194,58 @@ def section_7_2(
     return (out, {"actual": run, "decoupled": ideal}) if return_runs else out
 
 
+def section_7_3(
+    *, seed: int = 0, n_intervals: int | None = None, observer_settings: Any = None, return_runs: bool = False
+) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
+    """Section 7.3 on the SP plant: Algorithm 2 (observer + slow learner) on ``chow-kokotovic-output``, in its loop.
+
+    The paper's plant of Section 7.1 at eps = 0.01 with ``C = [[1, 1, 0, 0], [0, 0, 1, 1]]`` and
+    ``x0 = (1, 2, 1, 0)``. The paper publishes figures (9-12), not numbers, for it: this returns what they show.
+    The learned gain is then run with the observer online (``u = -K T x_hat``,
+    :func:`~sptoolbox.experiment.simulate_observer_loop`) against the same gain on the true slow state.
+
+    Parameters
+    ----------
+    seed : int
+    n_intervals : int, optional
+        Learning intervals (default: the learner's record rule). The paper gathers 0.7 s (70 intervals).
+    observer_settings : ObserverSettings, optional
+        Default: the informed prior (docs/output.md).
+    return_runs : bool, default False
+        Also return the :class:`~sptoolbox.experiment.OutputLearningRun` (key ``"output"``), for figures.
+
+    Returns
+    -------
+    dict
+        ``Kbar``, ``K_learned``, ``K_rel_gap``, ``stable`` (the gain on the full plant with the true state),
+        ``J_on_full``, ``rms_error_slow``, ``rms_error_fast`` (the estimate over the learning window),
+        ``exploration_time_s``, ``closed_loop`` (``ObserverLoop.to_dict()``, or None), ``prior``; ``paper``.
+    """
+    from ..experiment import LearningSettings, run_output_learning
+    from ..models import load_model
+
+    plant = load_model("chow-kokotovic-output")
+    run = run_output_learning(plant, LearningSettings(seed=seed, n_intervals=n_intervals), observer_settings)
+    loop = run.closed_loop
+    out = {
+        "Kbar": np.asarray(run.reference_K).tolist(),
+        "K_learned": run.learner.K_.tolist(),
+        "K_rel_gap": run.K_rel_gap,
+        "stable": run.stable,
+        "J_on_full": run.J_on_full,
+        "rms_error_slow": run.observer["rms_error_slow"],
+        "rms_error_fast": run.observer["rms_error_fast"],
+        "exploration_time_s": float(run.learner.exploration_time_),
+        "closed_loop": None if loop is None else loop.to_dict(),
+        "prior": run.observer["prior"],
+        "paper": PAPER["7.3"],
+    }
+    return (out, {"output": run}) if return_runs else out
+
+
 def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int | None = None,
-            observer_settings: Any = None) -> dict[str, Any]:
+            observer_settings: Any = None, return_runs: bool = False
+            ) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Table 2 on ``network25``: full-dimensional vs reduced observer-based (output-feedback) designs.
 
     Both designs use one full-order neuro-adaptive observer (:func:`sptoolbox.experiment.
@@ -204,9 +254,13 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     :class:`~sptoolbox.experiment.ObserverSettings`. The reduced design learns from the cluster averages of
     the estimate (40 unknowns), the full one from the whole estimate (950 unknowns). "Minimum learning time" is
     ``unknowns * T`` as in :func:`table_1`; CPU time is this toolbox's (simulate, observe, learn; one run each,
-    ``time.process_time``), not the paper's MATLAB. A design whose learning fails (the full one does: its
-    950-unknown data matrix has condition ~1e5, so an estimate 0.2 % off makes ``P_0`` indefinite) is reported
-    with ``status = "failed"``, the CPU time spent until the failure and the reason.
+    ``time.process_time``), not the paper's MATLAB.
+
+    A design whose learning fails is reported with ``status = "failed"``, the CPU time spent until the failure,
+    the reason, and a ``diagnosis`` measured on the same record (:func:`_estimate_diagnosis`): the learner refitted
+    on the true state, and the largest fraction of the observer's actual error it tolerates. The full design fails
+    on network25: its 950-unknown data matrix is so ill-conditioned that an estimate a fraction of a percent off
+    makes ``P_0`` indefinite.
 
     Parameters
     ----------
@@ -215,15 +269,21 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         Learning intervals of the full design (and of the reduced one unless ``n_intervals_reduced``).
     n_intervals_reduced : int, optional
     observer_settings : ObserverSettings, optional
+    return_runs : bool, default False
+        Also return what the figures need per design: the :class:`~sptoolbox.experiment.OutputLearningRun` of a
+        design that learned, or for a failed one a dict with its ``trajectory``, fitted ``observer``,
+        ``discard`` and ``error``.
 
     Returns
     -------
     dict
-        Per design (``full``, ``reduced``): ``status``, ``unknowns``, ``min_learning_time_s``,
+        Per design (``full``, ``reduced``): ``status`` ("ok" or "failed"), ``unknowns``, ``min_learning_time_s``,
         ``exploration_time_s``, ``cpu_s``, ``observe_s``, ``learn_s``, ``K_rel_gap``, ``stable``,
         ``rms_error_slow`` (of the cluster averages), ``rms_error_signal`` and ``rms_error_signal_relative`` (of
-        the signal the design learns from: the averages, or the whole state), ``error``; the published numbers
-        under ``paper``.
+        the signal the design learns from: the averages, or the whole state), ``closed_loop`` (the learned gain
+        with the observer online, ``ObserverLoop.to_dict()``, when the run simulated it), ``error``,
+        ``diagnosis`` (failed designs); the published numbers under ``paper``. With ``return_runs`` a pair
+        ``(numbers, runs)``.
     """
     from ..errors import SptoolboxError
     from ..experiment import LearningSettings, n_unknowns, run_network_output_learning
@@ -233,6 +293,7 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     net = plant.network
     T = PAPER["table_2"]["interval_s"]
     out: dict[str, Any] = {"paper": PAPER["table_2"]}
+    runs: dict[str, Any] = {}
     rs = net.n_clusters * net.state_dim
     sizes = {"full": (net.n_states, net.n_inputs), "reduced": (rs, rs)}
     for name, learner, n_int in (("full", "full", n_intervals),
@@ -245,18 +306,114 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
             run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
                                               observer_settings)
         except SptoolboxError as exc:
+            cpu = time.process_time() - c0
             err = getattr(exc, "estimation_error", None) or {}
-            row.update(status="failed", cpu_s=time.process_time() - c0, error=str(exc), exploration_time_s=None,
+            row.update(status="failed", cpu_s=cpu, error=str(exc), exploration_time_s=None,
                        observe_s=None, learn_s=None, K_rel_gap=None, stable=None, rms_error_slow=None,
-                       rms_error_signal=err.get("rms_slow"), rms_error_signal_relative=err.get("rms_slow_relative"))
+                       rms_error_signal=err.get("rms_slow"), rms_error_signal_relative=err.get("rms_slow_relative"),
+                       closed_loop=None, diagnosis=None)
+            if getattr(exc, "observer", None) is not None and getattr(exc, "trajectory", None) is not None:
+                row["diagnosis"] = _estimate_diagnosis(plant, learner, exc, seed=seed)
+                runs[name] = {"trajectory": exc.trajectory, "observer": exc.observer,  # type: ignore[attr-defined]
+                              "discard": exc.discard, "error": str(exc)}  # type: ignore[attr-defined]
         else:
             obs = run.observer
+            loop = getattr(run, "closed_loop", None)
             row.update(
                 status="ok", cpu_s=time.process_time() - c0, error=None,
                 exploration_time_s=float(run.learner.exploration_time_), observe_s=run.timings["observe_s"],
                 learn_s=run.timings["learn_s"], K_rel_gap=run.K_rel_gap, stable=run.stable,
                 rms_error_slow=obs.get("rms_error_cluster_averages", obs["rms_error_slow"]),
                 rms_error_signal=obs["rms_error_slow"], rms_error_signal_relative=obs["rms_error_slow_relative"],
+                closed_loop=None if loop is None else loop.to_dict(), diagnosis=None,
             )
+            runs[name] = run
         out[name] = row
-    return out
+    return (out, runs) if return_runs else out
+
+
+def _estimate_diagnosis(plant: Any, learner: str, exc: Any, *, seed: int) -> dict[str, Any]:
+    """Why learning from the estimate failed, measured on the failed run's own record (uses the model).
+
+    The learner is refitted on the same record (same ``K0``, weights, discard, interval) with the true state, and
+    with ``x - alpha e`` for the observer's actual error ``e = x - x_hat`` scaled down: the largest ``alpha`` on a
+    geometric grid for which the refit learns a stabilizing gain says how large an estimation error this design
+    tolerates, against the error the observer achieves (``alpha`` halves from just above where the straight line
+    through ``P_0``'s smallest eigenvalue at ``alpha = 0`` and 1 crosses zero, until a refit learns; ten tries).
+
+    Returns
+    -------
+    dict
+        ``true_state_K_rel_gap`` (refit on ``x``, against the full LQR), ``true_state_condition`` (of its data
+        matrix), ``P0_min_eig_estimate`` (the failed iterate's smallest eigenvalue, when it failed there),
+        ``P0_min_eig_true`` (of the true ``P_0``, the cost of ``K0`` on the plant), ``error_relative`` (the
+        estimate's RMS error over the learning window relative to the state's), ``tolerated_error_relative``
+        (``alpha`` times that; 0 when all ten fail), ``alphas_tried``.
+    """
+    from types import SimpleNamespace
+
+    import scipy.linalg
+
+    from ..errors import SptoolboxError
+    from ..learn import FullStateADP, SlowStateADP
+    from ..reference import lqr
+
+    net = plant.network
+    traj, observer, discard = exc.trajectory, exc.observer, float(exc.discard)
+    full = net.full()
+    if learner == "full":
+        A, B, T_map = full.A, full.B, np.eye(net.n_states)
+        Q, R = plant.full_weights()
+        K0 = plant.design.K0_full if plant.design.K0_full is not None else net.M @ plant.design.K0 @ net.T
+    else:
+        A, B, T_map = full.A, full.B @ net.M, np.asarray(net.T.toarray() if hasattr(net.T, "toarray") else net.T)
+        Q, R, K0 = plant.design.Q, plant.design.R, plant.design.K0
+    K0 = np.asarray(K0, dtype=float)
+    K_ref = lqr(A, B, Q, R).K if learner == "full" else None  # (the reduced design's reference is Kbar's model)
+    x, x_hat = np.asarray(traj.x, dtype=float), np.asarray(observer.x_hat_, dtype=float)
+    window = traj.t >= traj.t[0] + discard
+    e = x - x_hat
+
+    def refit(signal: np.ndarray) -> Any:
+        cls = FullStateADP if learner == "full" else SlowStateADP
+        est = cls(Q=Q, R=R, K0=K0, discard=discard, interval=getattr(traj, "interval", None))
+        data = SimpleNamespace(t=traj.t, u=traj.u, x=signal, y=signal @ T_map.T, interval=getattr(traj, "interval",
+                                                                                                  None))
+        return est.fit(data)
+
+    def learns(alpha: float) -> bool:
+        try:
+            K = refit(x - alpha * e).K_
+        except SptoolboxError:
+            return False
+        return bool(np.max(np.linalg.eigvals(A - B @ K @ T_map).real) < 0)
+
+    true_fit = refit(x)
+    Acl = A - B @ K0 @ T_map
+    P0 = scipy.linalg.solve_continuous_lyapunov(Acl.T, -(T_map.T @ (Q + K0.T @ R @ K0) @ T_map))
+    history = getattr(exc, "history", None) or []
+    lam_true = float(np.min(np.linalg.eigvalsh((P0 + P0.T) / 2)))
+    lam_est = float(history[-1].min_eig_P) if history else None
+    # P_0's smallest eigenvalue moves about linearly with alpha (measured), so the search starts one halving above
+    # where the line crosses zero instead of at 1/2: each refit of the full design costs seconds.
+    k0 = 1
+    if lam_est is not None and lam_est < 0 < lam_true:
+        k0 = max(1, int(np.floor(-np.log2(lam_true / (lam_true - lam_est)))))
+    alphas: list[float] = []
+    tolerated = 0.0
+    for k in range(k0, k0 + 10):
+        alphas.append(0.5 ** k)
+        if learns(alphas[-1]):
+            tolerated = alphas[-1]
+            break
+    err_rel = float(np.sqrt(np.mean(np.sum(e[window] ** 2, axis=1)) / np.mean(np.sum(x[window] ** 2, axis=1))))
+    return {
+        "true_state_K_rel_gap": None if K_ref is None else float(np.linalg.norm(true_fit.K_ - K_ref)
+                                                                 / np.linalg.norm(K_ref)),
+        "true_state_condition": float(true_fit.condition_),
+        "P0_min_eig_estimate": lam_est,
+        "P0_min_eig_true": lam_true,
+        "error_relative": err_rel,
+        "tolerated_error_relative": tolerated * err_rel,
+        "alphas_tried": alphas,
+    }
