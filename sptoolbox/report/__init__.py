@@ -20,12 +20,20 @@ from ._paper_figures import figure_slow_state as figure_slow_state
 from ._paper_figures import network_initial_state as network_initial_state
 from ._scripts import quick_mode as quick_mode
 from ._scripts import script_arguments as script_arguments
+from ._section7_figures import figure_estimates as figure_estimates
+from ._section7_figures import figure_full_state_network as figure_full_state_network
+from ._section7_figures import figure_network_observer_loop as figure_network_observer_loop
+from ._section7_figures import figure_observer_loop as figure_observer_loop
 
 __all__ = [
     "closed_loop_response",
     "figure_cluster_convergence",
     "figure_eps_stability",
+    "figure_estimates",
+    "figure_full_state_network",
+    "figure_network_observer_loop",
     "figure_network_response",
+    "figure_observer_loop",
     "figure_recorded_data",
     "figure_slow_state",
     "network_initial_state",

@@ -31,6 +31,8 @@ def plot_convergence(
     title: str = "Kleinman iteration",
     reference_K: np.ndarray | None = None,
     reference_label: str = "reference",
+    reference_P: np.ndarray | None = None,
+    reference_P_label: str = "reference",
 ) -> str:
     """Plot the entries of ``P_k`` and ``K_k`` against the iteration (paper Fig. 2) and save to ``path``.
 
@@ -45,6 +47,10 @@ def plot_convergence(
         Drawn as dashed lines (e.g. Kbar).
     reference_label : str
         Legend label of the dashed lines (e.g. ``"Kbar"``).
+    reference_P : ndarray of shape (r, r), optional
+        Drawn as dashed lines in the ``P`` panel (e.g. Pbar, the solution of the slow ARE).
+    reference_P_label : str
+        Its legend label.
 
     Returns
     -------
@@ -57,13 +63,18 @@ def plot_convergence(
     it = np.arange(len(history))
     fig, (ax_p, ax_k) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True, constrained_layout=True)
     r = P.shape[1]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for a in range(r):
         for b in range(a, r):
-            ax_p.plot(it, P[:, a, b], marker="o", ms=3, label=f"$P_{{{a + 1}{b + 1}}}$")
+            c = colors[(a * r + b) % len(colors)]
+            ax_p.plot(it, P[:, a, b], marker="o", ms=3, color=c, label=f"$P_{{{a + 1}{b + 1}}}$")
+            if reference_P is not None:
+                ax_p.axhline(np.asarray(reference_P)[a, b], color=c, ls="--", lw=1)
+    if reference_P is not None:
+        ax_p.plot([], [], color="0.4", ls="--", lw=1, label=f"{reference_P_label} (dashed)")
     ax_p.set_ylabel("entries of $P_k$ (plant units)")
     ax_p.set_title(title)
     m = K.shape[1]
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i in range(m):
         for j in range(r):
             c = colors[(i * r + j) % len(colors)]

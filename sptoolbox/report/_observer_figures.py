@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ._figures import _pyplot, plot_convergence, save_figure
+from ._figures import plot_convergence
 
 __all__ = ["plot_state_estimates", "plot_output_feedback"]
 
@@ -24,7 +24,7 @@ def plot_state_estimates(
     title: str = "Neuro-adaptive observer",
     max_lines: int = 6,
 ) -> str:
-    """Actual (solid) vs estimated (dashed) slow and fast states against time, in two panels.
+    """Actual (solid) vs estimated (dashed) slow and fast states against time, each with its error panel.
 
     Parameters
     ----------
@@ -50,30 +50,12 @@ def plot_state_estimates(
     """
     import scipy.linalg
 
-    plt = _pyplot()
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    x_hat = np.asarray(x_hat, dtype=float)
+    from ._section7_figures import figure_estimates
+
     T = np.atleast_2d(np.asarray(slow_map, dtype=float))
     F = scipy.linalg.null_space(T).T if fast_map is None else np.atleast_2d(np.asarray(fast_map, dtype=float))
-    fig, axes = plt.subplots(2 if F.shape[0] else 1, 1, figsize=(6.4, 5.6), sharex=True, constrained_layout=True,
-                             squeeze=False)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, M, label in zip(axes[:, 0], (T, F), ("slow", "fast"), strict=False):
-        actual, est = x @ M.T, x_hat @ M.T
-        for j in range(min(M.shape[0], max_lines)):
-            c = colors[j % len(colors)]
-            sym = "y" if label == "slow" else "z"
-            ax.plot(t, actual[:, j], color=c, lw=1.2, label=f"${sym}_{{{j + 1}}}$")
-            ax.plot(t, est[:, j], color=c, lw=1.2, ls="--", label=f"$\\hat{{{sym}}}_{{{j + 1}}}$")
-        if discard:
-            ax.axvspan(t[0], t[0] + discard, color="0.85", zorder=0, label="discarded transient")
-        ax.set_ylabel(f"{label} states (dashed: estimate)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small", ncol=3)
-    axes[0, 0].set_title(title)
-    axes[-1, 0].set_xlabel("time [s]")
-    return save_figure(fig, path)
+    maps = [(T, "slow states", "y")] + ([(F, "fast states", "z")] if F.shape[0] else [])
+    return figure_estimates(t, x, x_hat, path, maps=maps, discard=discard, title=title, max_lines=max_lines)
 
 
 def plot_output_feedback(

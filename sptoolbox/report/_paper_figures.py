@@ -208,6 +208,7 @@ def figure_cluster_convergence(
     *,
     reference: float | None = None,
     title: str = "Cluster-wise decentralized ADP (Algorithm 3)",
+    structured: Sequence[float] | None = None,
 ) -> str:
     """Convergence of ``P^alpha_k`` and ``K^alpha_k`` per cluster (paper Fig. 6), scalar agent states.
 
@@ -219,6 +220,9 @@ def figure_cluster_convergence(
     reference : float, optional
         Drawn dashed in the gain panel (e.g. ``sqrt(10)``, the decoupled ``Kbar^alpha``).
     title : str
+    structured : sequence of float, optional
+        Per cluster, the best block-diagonal gain for the full network cost (what Algorithm 3 approaches up to
+        O(eps)), drawn dotted in each cluster's colour.
 
     Returns
     -------
@@ -235,6 +239,10 @@ def figure_cluster_convergence(
         it = np.arange(len(hist))
         ax_p.plot(it, P, marker="o", ms=3, color=c, label=rf"$P^{{{a + 1}}}_k$")
         ax_k.plot(it + 1, K, marker="o", ms=3, color=c, label=rf"$K^{{{a + 1}}}_k$")
+        if structured is not None:
+            ax_k.axhline(float(structured[a]), color=c, ls=":", lw=1.2)
+    if structured is not None:
+        ax_k.plot([], [], color="0.4", ls=":", lw=1.2, label="best block-diagonal")
     if reference is not None:
         ax_k.axhline(reference, color="k", ls="--", lw=1, label=rf"$\bar K^\alpha$ = {reference:.4f}")
     ax_p.set_ylabel(r"$P^\alpha_k$ (plant units)")
