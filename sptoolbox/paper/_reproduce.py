@@ -24,6 +24,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError
+from ._output_rows import output_rows
+from ._report_figures import Figure, draw_figures
+from ._rows import Row, _fmt, _gap, _get, _network_slow_eigenvalues, _ratio, _rel, _spread
 
 __all__ = ["Row", "Section7", "run_section_7", "comparison_rows", "write_report", "check_output_dir",
            "REPORT_FILES"]
@@ -31,33 +34,6 @@ __all__ = ["Row", "Section7", "run_section_7", "comparison_rows", "write_report"
 #: Files every report directory holds (a directory with one of them counts as a previous report).
 REPORT_FILES = ("report.md", "report.html")
 _PROGRESS = Callable[[str], None]
-
-
-@dataclasses.dataclass(frozen=True)
-class Row:
-    """One published number beside ours.
-
-    Attributes
-    ----------
-    section : str
-        Where the paper reports it (``"7.1"``, ``"Table 1"``...).
-    quantity : str
-    paper : str
-        The published value, as printed.
-    ours : str
-        This run's value (``"not run"`` when skipped).
-    difference : str
-        Relative difference (``"+1.2 %"``), ``"exact"``, or ``"-"`` when not comparable.
-    why : str
-        What the comparison means; where the paper's inputs are unpublished, what we used instead.
-    """
-
-    section: str
-    quantity: str
-    paper: str
-    ours: str
-    difference: str
-    why: str
 
 
 @dataclasses.dataclass
@@ -166,12 +142,18 @@ def run_section_7(*, quick: bool = False, seed: int = 0, progress: _PROGRESS | N
 
         runs["7.2_varying_Q"] = timed("7.2_varying_Q", "Section 7.2: decentralized design, Q^alpha = 1 ... 1e4",
                                       varying_q)
+    numbers["7.3"], r = timed("7.3", "Section 7.3: output feedback on the Chow-Kokotovic plant, observer in the loop",
+                              lambda: paper.section_7_3(seed=seed, return_runs=True))
+    runs["7.3"] = r["output"]
     table_2 = getattr(paper, "table_2", None)
     if table_2 is None:
         skipped["table_2"] = "sptoolbox.paper has no table_2 in this build (it needs the output-feedback module)"
     else:
-        numbers["table_2"] = timed("table_2", "Table 2: output feedback, full vs reduced", _call_table_2(table_2, quick,
-                                                                                                         seed))
+        t2 = timed("table_2", "Table 2: output feedback, full vs reduced", _call_table_2(table_2, quick, seed))
+        if isinstance(t2, tuple):
+            t2, t2_runs = t2
+            runs.update({f"table_2_{k}": v for k, v in t2_runs.items()})
+        numbers["table_2"] = t2
     return Section7(numbers=numbers, runs=runs, quick=quick, seconds=seconds, skipped=skipped)
 
 
@@ -185,38 +167,9 @@ def _call_table_2(func: Callable[..., Any], quick: bool, seed: int) -> Callable[
         kwargs["seed"] = seed
     if "quick" in params:
         kwargs["quick"] = quick
+    if "return_runs" in params:
+        kwargs["return_runs"] = True
     return lambda: func(**kwargs)
-
-
-# ------------------------------------------------------------------------------------------------ formatting
-def _fmt(x: Any, digits: int = 4) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, str):
-        return x
-    arr = np.asarray(x, dtype=float)
-    if arr.ndim == 0:
-        v = float(arr)
-        return "inf" if math.isinf(v) else f"{v:.{digits}g}"
-    return "[" + ", ".join(f"{v:.{digits}g}" for v in arr.ravel()) + "]"
-
-
-def _rel(ours: Any, paper: Any) -> str:
-    """``||ours - paper|| / ||paper||`` as a signed percentage for scalars, unsigned for vectors."""
-    if ours is None or paper is None:
-        return "-"
-    a, b = np.asarray(ours, dtype=float).ravel(), np.asarray(paper, dtype=float).ravel()
-    if a.shape != b.shape or not np.all(np.isfinite(a)):
-        return "-"
-    if a.size == 1:
-        if b[0] == 0:
-            return f"{a[0] - b[0]:+.2g} (abs)"
-        return f"{100 * (a[0] - b[0]) / abs(b[0]):+.2f} %"
-    return f"{100 * np.linalg.norm(a - b) / np.linalg.norm(b):.2f} % (norm)"
-
-
-def _ratio(a: Any, b: Any) -> str:
-    return "-" if a is None or b is None or not b else f"{a / b:.1f}x"
 
 
 # ------------------------------------------------------------------------------------------------ comparison
@@ -335,106 +288,12 @@ def comparison_rows(result: Section7) -> list[Row]:
             "Per-cluster cost on the coupled network (Lyapunov equation) from the inferred initial state; our "
             "network and the unknown signs and intra-cluster spread of x0 account for the difference."),
     ]
-    rows += _table_2_rows(result)
+    rows += output_rows(result)
     return rows
-
-
-def _table_2_rows(result: Section7) -> list[Row]:
-    """Table 2 (output feedback): from ``paper.table_2`` when it exists, else the published numbers alone."""
-    published = {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 298.0, "reduced": 13.82}}
-    t2 = result.numbers.get("table_2")
-    if t2 is None:
-        why = result.skipped.get("table_2", "not run")
-        return [Row("Table 2", f"{label}, {design}", f"{published[key][design]:g} s", "not run", "-", why)
-                for key, label in (("min_learning_time_s", "ideal min. learning time"), ("cpu_s", "CPU time"))
-                for design in ("full", "reduced")]
-    paper_t2 = t2.get("paper") if isinstance(t2.get("paper"), dict) else published
-    rows = []
-    for key, label in (("min_learning_time_s", "ideal min. learning time"), ("cpu_s", "CPU time")):
-        for design in ("full", "reduced"):
-            ours = _get(t2, design, key)
-            pub = _get(paper_t2, key, design)
-            rows.append(Row("Table 2", f"{label}, {design} output feedback", _fmt(pub) + " s" if pub is not None
-                            else "-", "-" if ours is None else f"{ours:.3g} s",
-                            "-" if key == "cpu_s" else _rel(ours, pub),
-                            "From sptoolbox.paper.table_2 (observer + Algorithm 2 on network25). CPU times: "
-                            "different machines and languages, compare ratios." if key == "cpu_s" else
-                            "From sptoolbox.paper.table_2; our unknown count as in Table 1."))
-    return rows
-
-
-def _spread(values: Any) -> str:
-    v = np.asarray(values, dtype=float)
-    return f"+-{(v.max() - v.min()) / 2:.2g} of {v.mean():.3f}"
-
-
-def _gap(K: Any, ref: Any) -> float:
-    K, ref = np.asarray(K, dtype=float), np.asarray(ref, dtype=float)
-    return float(np.linalg.norm(K - ref) / np.linalg.norm(ref))
-
-
-def _get(d: Any, *keys: str) -> Any:
-    for k in keys:
-        if not isinstance(d, dict) or k not in d:
-            return None
-        d = d[k]
-    return d
-
-
-def _network_slow_eigenvalues() -> list[float]:
-    from ..models import load_model
-
-    lam = load_model("network25").network.slow_eigenvalues()
-    return sorted((float(np.real(v)) for v in lam), reverse=True)
-
-
-# ------------------------------------------------------------------------------------------------ figures
-def _figures(result: Section7, folder: Path) -> list[tuple[str, str, str]]:
-    """Draw the report's figures into ``folder``; return ``(section, file name, caption)`` per figure."""
-    from ..report import _paper_figures as pf
-    from ..report._figures import plot_convergence
-
-    runs = result.runs
-    out: list[tuple[str, str, str]] = []
-
-    def add(section: str, name: str, caption: str, draw: Callable[[Path], Any]) -> None:
-        draw(folder / name)
-        out.append((section, name, caption))
-
-    run71 = runs["7.1"]
-    add("7.1", "fig2_convergence.png",
-        "Fig. 2 of the paper: convergence of P_k and K_k of the slow-state learner (Algorithm 1), eps = 0.01; "
-        "dashed: Kbar.",
-        lambda p: plot_convergence(run71.learner.history_, p, title="Slow-state ADP, Section 7.1 plant (eps = 0.01)",
-                                   reference_K=run71.reference_K, reference_label=r"$\bar K$"))
-    add("7.1", "fig3_slow_state.png",
-        "Fig. 3: slow state y1 of the full plant under the learned gain for eps = 0.01 and 0.001 against the "
-        "reduced system (eps = 0) under Kbar, and their gap: ten times smaller eps, ten times smaller gap.",
-        lambda p: pf.figure_slow_state([runs["7.1"], runs["7.1_eps0.001"]], p))
-    add("7.1 network", "fig4_network_q.png",
-        "Fig. 4: network25 under the learned centralized reduced gain (cluster averages fed back, u = M u_tilde) "
-        "with Q = 10 I5 and 1000 I5; thin lines agents, thick lines cluster averages. Initial state: our choice "
-        "(the paper's is unpublished).",
-        lambda p: pf.figure_network_response([runs["network_Q10"], runs["network_Q1000"]], p,
-                                             labels=["centralized reduced design, Q = 10 I$_5$", "Q = 1000 I$_5$"]))
-    panels = [runs["7.2_decoupled"], runs["7.2_actual"]]
-    labels = ["decoupled clusters, Q$^\\alpha$ = 10", "actual network, Q$^\\alpha$ = 10"]
-    if "7.2_varying_Q" in runs:
-        panels.append(runs["7.2_varying_Q"])
-        labels.append("actual network, Q$^\\alpha$ = 1, 10, 100, 1000, 10$^4$ (clusters 1-5)")
-    add("7.2", "fig5_decentralized.png",
-        "Figs. 5 and 7: the decentralized design (Algorithm 3, 0.2 s of exploration) on the decoupled clusters "
-        "and on the actual network" + (", and with a different Q^alpha per cluster." if len(panels) == 3 else "."),
-        lambda p: pf.figure_network_response(panels, p, labels=labels))
-    add("7.2", "fig6_cluster_convergence.png",
-        "Fig. 6: convergence of P^alpha_k and K^alpha_k per cluster on the actual network; dashed: the decoupled "
-        "Kbar^alpha = sqrt(10).",
-        lambda p: pf.figure_cluster_convergence(runs["7.2_actual"], p, reference=math.sqrt(10.0)))
-    return out
 
 
 # ------------------------------------------------------------------------------------------------ documents
-def _blocks(result: Section7, rows: Sequence[Row], figures: Sequence[tuple[str, str, str]]) -> list[tuple[Any, ...]]:
+def _blocks(result: Section7, rows: Sequence[Row], figures: Sequence[Figure]) -> list[tuple[Any, ...]]:
     import sptoolbox
 
     total = sum(result.seconds.values())
@@ -456,15 +315,18 @@ def _blocks(result: Section7, rows: Sequence[Row], figures: Sequence[tuple[str, 
     groups = {"7.1": "Section 7.1: centralized state feedback (Chow-Kokotovic plant and network25)",
               "Table 1": "Table 1: full-state vs reduced-dimensional design, 25 agents",
               "7.2": "Section 7.2: cluster-wise decentralized design (Algorithm 3)",
+              "7.3": "Section 7.3: output feedback on the Chow-Kokotovic plant (Algorithm 2)",
               "Table 2": "Table 2: output feedback, 25 agents"}
-    fig_of = {"7.1": ["7.1", "7.1 network"], "7.2": ["7.2"]}
+    fig_of = {"7.1": ["7.1", "7.1 network"], "Table 1": ["Table 1"], "7.2": ["7.2"], "7.3": ["7.3"],
+              "Table 2": ["Table 2"]}
     for key, title in groups.items():
         blocks.append(("h2", title))
         blocks.append(("table", headers, [(r.quantity, r.paper, r.ours, r.difference, r.why)
                                           for r in rows if r.section == key]))
         for section, name, caption in figures:
             if section in fig_of.get(key, []):
-                blocks.append(("figure", f"figures/{name}", caption))
+                # A figure whose experiment did not run is said so where it would stand, not dropped.
+                blocks.append(("figure", f"figures/{name}", caption) if name else ("p", f"*{caption}*"))
     blocks.append(("h2", "Run times"))
     blocks.append(("table", ("experiment", "seconds"), [(k, f"{v:.2f}") for k, v in result.seconds.items()]
                    + [("total", f"{total:.2f}")]))
@@ -598,7 +460,7 @@ def write_report(result: Section7, out: str | os.PathLike[str], *, force: bool =
     tmp.chmod(0o777 & ~umask)  # mkdtemp makes it 0700; the report folder gets the usual permissions
     try:
         (tmp / "figures").mkdir()
-        figures = _figures(result, tmp / "figures")
+        figures = draw_figures(result, tmp / "figures")
         rows = comparison_rows(result)
         blocks = _blocks(result, rows, figures)
         (tmp / "report.md").write_text(render_markdown(blocks), encoding="utf-8")

@@ -17,12 +17,16 @@ import pytest
 
 from sptoolbox.cli import main
 
-FIGURES = ["fig2_convergence.png", "fig3_slow_state.png", "fig4_network_q.png", "fig5_decentralized.png",
-           "fig6_cluster_convergence.png"]
+# The paper's Figs. 2-14 but the architecture diagram (Fig. 1) and Fig. 8, whose full-state design --quick skips.
+FIGURES = ["fig2_convergence.png", "fig3_slow_state.png", "fig4_network_q.png", "fig5_decoupled.png",
+           "fig6_cluster_convergence.png", "fig7_decentralized.png", "fig9_output_convergence.png",
+           "fig10_slow_estimates.png", "fig11_fast_estimates.png", "fig12_observer_loop.png",
+           "fig13_network_full.png", "fig14_network_reduced.png"]
 # docs/theory/index.md#paper-numbers: every headline number of the paper, as the report prints it.
 PUBLISHED = ["[3.8, 1.38]", "7.72", "[3.1623, 1.9962]", "7.295", "[-3.14, -3.18, -3.17, -3.15, -3.16]",
              "[0, -0.128, -0.195, -0.196, -0.2638]", "18.75 s", "0.75 s", "72.19 s", "1.34 s",
-             "[3.139, 3.195, 3.13, 3.187, 3.173]", "3.1623", "0.2 s", "298 s", "13.82 s"]
+             "[3.139, 3.195, 3.13, 3.187, 3.173]", "3.1623", "0.2 s", "298 s", "13.82 s", "0.7 s",
+             "[-0.127, -0.191, -0.192, -0.258]", "20 s", "1 s"]
 
 
 def _umask() -> int:
@@ -96,13 +100,31 @@ def test_rows_compare_our_numbers(report):
     assert re.match(r"\d+\.\d+ % \(norm\)", learned["difference"]) and "unpublished" in learned["why"]
 
 
+def test_every_design_has_a_status_and_a_failed_one_is_marked(report):
+    out, summary, _ = report
+    rows = {(r["section"], r["quantity"]): r for r in summary["rows"]}
+    for design in ("full", "reduced"):
+        status = rows[("Table 2", f"status, {design} output feedback")]["ours"]
+        assert status.startswith(("learns", "FAILED")), status
+    full = rows[("Table 2", "status, full output feedback")]
+    if full["ours"].startswith("FAILED"):
+        # its CPU time says it bought no result, and the figure caption says it failed
+        assert rows[("Table 2", "CPU time, full output feedback")]["ours"].endswith("until it failed")
+        assert "FAILED to learn" in (out / "report.md").read_text()
+        assert "with the true state instead of the estimate the design learns" in full["why"]
+    loop = rows[("7.3", "closed loop with the observer in it (Fig. 12)")]
+    assert loop["ours"].startswith("stable")
+
+
 def test_html_shows_every_figure_and_table(report):
     out, _, _ = report
     page = (out / "report.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
     for name in FIGURES:
         assert f'<img src="figures/{name}"' in page
-    assert page.count("<table>") == 5  # four sections and the run times
+    assert page.count("<table>") == 6  # five sections and the run times
+    # Fig. 8 is not drawn in --quick, and the report says so where it would stand
+    assert "Fig. 8 (the full-state 25-agent gain): not drawn" in page
     assert "<script" not in page
 
 

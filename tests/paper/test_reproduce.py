@@ -8,6 +8,7 @@ import pytest
 from sptoolbox import paper
 from sptoolbox.errors import DataError
 from sptoolbox.paper import _reproduce as rp
+from sptoolbox.paper._output_rows import _section_7_3_rows, _table_2_rows
 
 
 def test_output_dir_rules(tmp_path):
@@ -46,7 +47,7 @@ def test_failed_write_leaves_the_previous_report_and_no_temporary_files(tmp_path
         (folder / "half.png").write_bytes(b"half a figure")
         raise RuntimeError("matplotlib exploded")
 
-    monkeypatch.setattr(rp, "_figures", boom)
+    monkeypatch.setattr(rp, "draw_figures", boom)
     with pytest.raises(RuntimeError, match="exploded"):
         rp.write_report(_fake_result(), out, force=True)
     assert (out / "report.md").read_text() == "previous"
@@ -68,15 +69,46 @@ def test_move_into_place_replaces_an_empty_dir_and_an_old_report(tmp_path):
 
 
 def test_table_2_rows_without_and_with_paper_table_2():
-    absent = rp._table_2_rows(rp.Section7({}, {}, False, {}, {"table_2": "no table_2 in this build"}))
+    absent = _table_2_rows(rp.Section7({}, {}, False, {}, {"table_2": "no table_2 in this build"}))
     assert [r.ours for r in absent] == ["not run"] * 4
     assert {r.paper for r in absent} == {"18.75 s", "0.75 s", "298 s", "13.82 s"}
-    # A table_1-shaped result, as the output-feedback module is expected to return
-    t2 = {"full": {"min_learning_time_s": 9.5, "cpu_s": 12.0}, "reduced": {"min_learning_time_s": 0.4, "cpu_s": 0.5},
-          "paper": {"min_learning_time_s": {"full": 18.75, "reduced": 0.75}, "cpu_s": {"full": 298, "reduced": 13.82}}}
-    rows = rp._table_2_rows(_fake_result(table_2=t2))
-    assert [r.ours for r in rows] == ["9.5 s", "0.4 s", "12 s", "0.5 s"]
-    assert rows[0].difference == "-49.33 %" and rows[2].difference == "-"
+    t2 = {"full": {"min_learning_time_s": 9.5, "cpu_s": 12.0, "exploration_time_s": 19.0, "status": "ok",
+                   "K_rel_gap": 0.01, "stable": True},
+          "reduced": {"min_learning_time_s": 0.4, "cpu_s": 0.5, "exploration_time_s": 19.0, "status": "ok",
+                      "K_rel_gap": 0.02, "stable": True}}
+    rows = {r.quantity: r for r in _table_2_rows(_fake_result(table_2=t2))}
+    assert rows["ideal min. learning time, full output feedback"].ours == "9.5 s"
+    assert rows["ideal min. learning time, full output feedback"].difference == "-49.33 %"
+    assert rows["CPU time, reduced output feedback"].ours == "0.5 s"
+    assert rows["CPU time, reduced output feedback"].difference == "-"
+    assert rows["learning time, full output feedback"].paper == "20 s"
+    assert rows["status, full output feedback"].ours.startswith("learns: K 0.01")
+
+
+def test_a_failed_design_is_a_row_of_its_own_never_a_bare_time():
+    diagnosis = {"true_state_K_rel_gap": 1e-4, "true_state_condition": 2.8e5, "P0_min_eig_estimate": -18.8,
+                 "P0_min_eig_true": 0.094, "error_relative": 0.02, "tolerated_error_relative": 8e-5}
+    t2 = {"full": {"min_learning_time_s": 9.5, "cpu_s": 3.0, "exploration_time_s": None, "status": "failed",
+                   "error": "learning from the observer's estimate failed (...): iteration 0: P_0 is indefinite",
+                   "diagnosis": diagnosis},
+          "reduced": {"min_learning_time_s": 0.4, "cpu_s": 0.5, "exploration_time_s": 19.0, "status": "ok",
+                      "K_rel_gap": 0.02, "stable": True}}
+    rows = {r.quantity: r for r in _table_2_rows(_fake_result(table_2=t2))}
+    status = rows["status, full output feedback"]
+    assert status.ours.startswith("FAILED: P_0 indefinite")
+    assert "condition 2.8e+05" in status.why and "tolerates only 0.008 %" in status.why
+    assert rows["CPU time, full output feedback"].ours == "3 s until it failed"
+    assert rows["learning time, full output feedback"].ours == "none (learning failed)"
+    assert rows["ideal min. learning time, full output feedback"].ours == "9.5 s"  # a count: no "until it failed"
+    # Without a diagnosis the row still carries the error
+    t2["full"]["diagnosis"] = None
+    rows = {r.quantity: r for r in _table_2_rows(_fake_result(table_2=t2))}
+    assert "P_0 is indefinite" in rows["status, full output feedback"].why
+
+
+def test_section_7_3_rows_say_what_was_not_run():
+    rows = _section_7_3_rows(rp.Section7({}, {}, False, {}, {"7.3": "not in this build"}))
+    assert [(r.paper, r.ours, r.why) for r in rows] == [("0.7 s", "not run", "not in this build")]
 
 
 def test_table_2_is_called_when_paper_has_it(monkeypatch):
@@ -94,6 +126,10 @@ def test_table_2_is_called_when_paper_has_it(monkeypatch):
     def fake_72(**kw):
         return ({"fake": True}, {"actual": None, "decoupled": None}) if kw.get("return_runs") else {"fake": True}
 
+    def fake_73(**kw):
+        calls["7.3"] = kw
+        return {"fake": True}, {"output": None}
+
     def fake_t2(*, quick, seed):
         calls["table_2"] = (quick, seed)
         return {"full": {}, "reduced": {}}
@@ -101,10 +137,12 @@ def test_table_2_is_called_when_paper_has_it(monkeypatch):
     monkeypatch.setattr(paper, "section_7_1", fake_71)
     monkeypatch.setattr(paper, "table_1", fake_t1)
     monkeypatch.setattr(paper, "section_7_2", fake_72)
+    monkeypatch.setattr(paper, "section_7_3", fake_73)
     monkeypatch.setattr(paper, "table_2", fake_t2, raising=False)
     monkeypatch.setattr(nw, "run_network_learning", lambda *a, **k: None)
     result = rp.run_section_7(quick=True, seed=3)
     assert calls["table_2"] == (True, 3) and "table_2" in result.numbers
+    assert calls["7.3"] == {"seed": 3, "return_runs": True} and "7.3" in result.numbers
     assert calls["table_1"]["designs"] == ("reduced",) and "table_1_full" in result.skipped
     monkeypatch.delattr(paper, "table_2")
     assert "table_2" in rp.run_section_7(quick=True).skipped
