@@ -720,13 +720,25 @@ def _table_2():
 
     t = paper.table_2()
     f, r = t["full"], t["reduced"]
-    return {
+    d = f["diagnosis"] or {}
+    out = {
+        "full_status": f["status"],
         "full_rms": f"{f['rms_error_signal']:.3g}",
         "full_rms_rel": pct(f["rms_error_signal_relative"], 0),
         "reduced_K_rel": pct(r["K_rel_gap"], 2),
         "reduced_rms": f"{r['rms_error_signal']:.2g}",
         "reduced_rms_rel": pct(r["rms_error_signal_relative"], 1),
     }
+    if d:  # why the full design failed, measured on its own record (paper._section7._estimate_diagnosis)
+        out.update({
+            "full_true_state_K_rel": f"{d['true_state_K_rel_gap']:.1e}",
+            "full_condition": f"{d['true_state_condition']:.1e}",
+            "full_P0_min_est": f"{d['P0_min_eig_estimate']:.3g}",
+            "full_P0_min_true": f"{d['P0_min_eig_true']:.2g}",
+            "full_tolerated_rel": pct(d["tolerated_error_relative"], 3),
+            "full_tolerance_factor": f"{d['error_relative'] / d['tolerated_error_relative']:.0f}",
+        })
+    return out
 
 
 @group("table_1")
