@@ -22,6 +22,7 @@ from ._network import NetworkDesign as NetworkDesign
 from ._network import NetworkPlant as NetworkPlant
 from ._network import network25 as network25
 from ._network import network25_model as network25_model
+from ._network import network_initial_state as network_initial_state
 from ._network import network_to_dict as network_to_dict
 from ._network import parse_network as parse_network
 from ._sp import SingularlyPerturbedSystem as SingularlyPerturbedSystem
@@ -46,6 +47,7 @@ __all__ = [
     "identify_clusters",
     "network25",
     "network25_model",
+    "network_initial_state",
     "network_to_dict",
     "parse_network",
     "load_model",

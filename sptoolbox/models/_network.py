@@ -19,7 +19,7 @@ Conventions (documented in docs/networks.md):
 The code is in private modules by topic, its names re-exported here: :mod:`._clustered_network` (the class and
 :data:`DENSE_LIMIT`), :mod:`._network_checks` (its validators), :mod:`._network_spectrum` (the Laplacian
 eigensolver), :mod:`._network_random` (the random generator), :mod:`._network25` (the paper's network) and
-:mod:`._network_files` (design weights, plant and file form).
+:mod:`._network_files` (design weights, plant, file form and a default initial state).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from ._clustered_network import DENSE_LIMIT, ClusteredNetwork
 from ._network25 import PAPER_SLOW_EIGENVALUES as PAPER_SLOW_EIGENVALUES
 from ._network25 import network25, network25_model
 from ._network_checks import check_marginally_stable as check_marginally_stable
-from ._network_files import NetworkDesign, NetworkPlant, network_to_dict, parse_network
+from ._network_files import NetworkDesign, NetworkPlant, network_initial_state, network_to_dict, parse_network
 from ._network_files import _is_scalar as _is_scalar
 from ._network_spectrum import smallest_laplacian_eigenpairs
 
@@ -43,5 +43,6 @@ __all__ = [
     "network25_model",
     "parse_network",
     "network_to_dict",
+    "network_initial_state",
     "smallest_laplacian_eigenpairs",
 ]

@@ -18,7 +18,7 @@ from ._clustered_network import ClusteredNetwork
 from ._decompose import SPDecomposition
 from ._sp import check_eps
 
-__all__ = ["NetworkDesign", "NetworkPlant", "parse_network", "network_to_dict"]
+__all__ = ["NetworkDesign", "NetworkPlant", "parse_network", "network_to_dict", "network_initial_state"]
 
 
 def _square_or_scalar(value: Any, size: int, name: str) -> np.ndarray:
@@ -297,3 +297,25 @@ def network_to_dict(plant: NetworkPlant) -> dict[str, Any]:
     if design:
         out["design"] = design
     return out
+
+
+def network_initial_state(network: Any, *, seed: int = 7) -> np.ndarray:
+    """A reproducible initial state for a network without one: distinct cluster levels plus agent spread.
+
+    The paper's initial states are unpublished ("different initial conditions"); this one gives every cluster
+    its own average (levels 1, -0.5, 2, -1.5, 0.5, repeating) and every agent a spread of 0.3 around it. The
+    report's network figures start from it, and so does the observer-in-the-loop simulation of the network
+    output learners when the design table has no ``x0``.
+
+    Returns
+    -------
+    ndarray of shape (n_states,)
+    """
+    levels = np.array([1.0, -0.5, 2.0, -1.5, 0.5])
+    rng = np.random.default_rng(seed)
+    s = network.state_dim
+    x0 = np.empty(network.n_states)
+    for a, members in enumerate(network.clusters):
+        for i in members:
+            x0[i * s : (i + 1) * s] = levels[a % levels.size] + 0.3 * rng.standard_normal(s)
+    return x0

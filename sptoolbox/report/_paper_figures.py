@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..models import network_initial_state
 from ._figures import _pyplot, save_figure
 
 __all__ = [
@@ -57,26 +58,6 @@ def closed_loop_response(system: Any, K: Any, x0: Any, *, t_end: float, measure:
 
     n = max(1, int(round(t_end / dt)))
     return simulate(system, None, n_intervals=n, interval=dt, substeps=1, K0=K, x0=x0, measure=measure)
-
-
-def network_initial_state(network: Any, *, seed: int = 7) -> np.ndarray:
-    """A reproducible initial state for network figures: distinct cluster levels plus agent spread.
-
-    The paper's initial states are unpublished ("different initial conditions"); this one gives every cluster
-    its own average (levels 1, -0.5, 2, -1.5, 0.5, repeating) and every agent a spread of 0.3 around it.
-
-    Returns
-    -------
-    ndarray of shape (n_states,)
-    """
-    levels = np.array([1.0, -0.5, 2.0, -1.5, 0.5])
-    rng = np.random.default_rng(seed)
-    s = network.state_dim
-    x0 = np.empty(network.n_states)
-    for a, members in enumerate(network.clusters):
-        for i in members:
-            x0[i * s : (i + 1) * s] = levels[a % levels.size] + 0.3 * rng.standard_normal(s)
-    return x0
 
 
 def figure_slow_state(
