@@ -150,8 +150,8 @@ def test_table_2_reports_both_designs(monkeypatch, network_run):
 
     calls = []
 
-    def fake(plant, learner, settings, observer_settings):
-        calls.append((learner, settings.n_intervals))
+    def fake(plant, learner, settings, observer_settings, **options):
+        calls.append((learner, settings.n_intervals, options.get("closed_loop", True)))
         if learner == "full":
             raise ConvergenceError("learning from the observer's estimate failed (test)")
         return network_run
@@ -160,7 +160,8 @@ def test_table_2_reports_both_designs(monkeypatch, network_run):
     monkeypatch.setattr(ow, "run_network_output_learning", fake)
     monkeypatch.setattr(ex, "run_network_output_learning", fake)
     out = paper.table_2(n_intervals=1900, n_intervals_reduced=1000)
-    assert calls == [("full", 1900), ("central", 1000)]
+    # (closed_loop=False: the CPU column is simulate + observe + learn, as the paper's)
+    assert calls == [("full", 1900, False), ("central", 1000, False)]
     assert out["full"]["status"] == "failed" and "test" in out["full"]["error"] and out["full"]["cpu_s"] >= 0
     assert out["full"]["unknowns"] == 950 and out["full"]["min_learning_time_s"] == pytest.approx(9.5)
     assert out["reduced"]["status"] == "ok" and out["reduced"]["unknowns"] == 40 and out["reduced"]["stable"]

@@ -86,6 +86,10 @@ class ObserverLoop:
         Integrator, tolerances, and where the verdict comes from.
     failure : str or None
         Why the observer loop could not be integrated, if it could not.
+    x0_source : str
+        Where ``x0`` (``x[0]``) came from: ``"design"`` (the design table's ``x0``), ``"network_initial_state(seed=7)"``
+        (a network whose design has none: :func:`sptoolbox.models.network_initial_state`), ``"given"`` (passed
+        to :func:`simulate_observer_loop` directly).
     """
 
     t: np.ndarray
@@ -103,6 +107,7 @@ class ObserverLoop:
     start: str
     method: str
     failure: str | None = None
+    x0_source: str = "given"
 
     @property
     def criterion(self) -> str:
@@ -121,7 +126,8 @@ class ObserverLoop:
             "stable": bool(self.stable), "criterion": self.criterion, "decay": num(self.decay),
             "J": num(self.J), "J_state_feedback": num(self.J_state_feedback), "J_rel_gap": num(rel),
             "rms_gap": num(self.rms_gap), "horizon": float(self.horizon), "observer_start": self.start,
-            "method": self.method, "failure": self.failure,
+            "method": self.method, "failure": self.failure, "x0_source": self.x0_source,
+            "x0": [float(v) for v in self.x_state_feedback[0]],
         }
 
 
@@ -129,6 +135,7 @@ def simulate_observer_loop(
     A: np.ndarray, B: np.ndarray, T: np.ndarray, K: np.ndarray, Q: np.ndarray, R: np.ndarray,
     observer: NeuroAdaptiveObserver, x0: np.ndarray, *, horizon: float, step: float = 0.01,
     start: ObserverStart = "initial", rtol: float = 1e-8, atol: float = 1e-10, max_steps: int = 100000,
+    x0_source: str = "given",
 ) -> ObserverLoop:
     """Simulate ``u = -K T x_hat`` with ``observer`` online on ``q = C x``, and ``u = -K T x``, from ``x0``.
 
@@ -160,6 +167,8 @@ def simulate_observer_loop(
         CVODES tolerances (tight: the cost is compared with its infinite-horizon value in the tests).
     max_steps : int
         CVODES steps allowed between two output points.
+    x0_source : str, default "given"
+        Where ``x0`` came from, carried to the result (:attr:`ObserverLoop.x0_source`).
 
     Returns
     -------
@@ -221,7 +230,7 @@ def simulate_observer_loop(
         failure = "non-finite state"
     if failure is not None:
         # The observer loop diverged (the true-state loop alone is linear: simulate it exactly for the record).
-        return _diverged(A, B, T, K, Q, R, x0, grid, horizon, start, method, failure)
+        return _diverged(A, B, T, K, Q, R, x0, grid, horizon, start, method, failure, x0_source)
     x_t, xh_t, xs_t = Z[:, :n], Z[:, n : 2 * n], Z[:, n + n_w :]
     gap = (x_t - xs_t) @ T.T
     tail = grid >= (1.0 - _TAIL) * horizon
@@ -229,13 +238,13 @@ def simulate_observer_loop(
     return ObserverLoop(
         t=grid, x=x_t, x_hat=xh_t, u=-xh_t @ (K @ T).T, x_state_feedback=xs_t, u_state_feedback=-xs_t @ (K @ T).T,
         J=float(J_cum[0]), J_state_feedback=float(J_cum[1]), rms_gap=float(np.sqrt(np.mean(np.sum(gap**2, axis=1)))),
-        decay=decay, stable=decay <= _DECAY, horizon=float(horizon), start=start, method=method,
+        decay=decay, stable=decay <= _DECAY, horizon=float(horizon), start=start, method=method, x0_source=x0_source,
     )  # fmt: skip
 
 
 def _diverged(A: np.ndarray, B: np.ndarray, T: np.ndarray, K: np.ndarray, Q: np.ndarray, R: np.ndarray,
               x0: np.ndarray, grid: np.ndarray, horizon: float, start: str, method: str,
-              failure: str) -> ObserverLoop:
+              failure: str, x0_source: str) -> ObserverLoop:
     """The result when the observer loop could not be integrated: the true-state loop by matrix exponentials."""
     import scipy.linalg
 
@@ -255,4 +264,5 @@ def _diverged(A: np.ndarray, B: np.ndarray, T: np.ndarray, K: np.ndarray, Q: np.
         t=grid, x=nan, x_hat=nan, u=np.full((grid.size, B.shape[1]), np.nan), x_state_feedback=xs,
         u_state_feedback=-xs @ (K @ T).T, J=math.inf, J_state_feedback=J_sf, rms_gap=math.inf,
         decay=math.inf, stable=False, horizon=float(horizon), start=start, method=method, failure=failure,
+        x0_source=x0_source,
     )  # fmt: skip

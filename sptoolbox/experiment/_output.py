@@ -41,6 +41,7 @@ __all__ = [
     "network_output_matrix",
     "network_observer_prior",
     "NetworkOutputLearner",
+    "network_loop_initial_state",
     "OUTPUT_SPECS",
 ]
 
@@ -338,7 +339,45 @@ def _closed_loop_sp(plant: Plant, setup: Setup, est: OutputFeedbackADP, verdict:
         return None
     horizon = closed_loop_horizon(np.inf if verdict.max_real_pole is None else verdict.max_real_pole)
     return simulate_observer_loop(p["A"], p["B"], p["T"], est.K_, p["Q"], p["R"], est.observer_, d.x0,
-                                  horizon=horizon, start="initial")
+                                  horizon=horizon, start="initial", x0_source="design")
+
+
+#: ``ObserverLoop.x0_source`` of a network loop started from :func:`sptoolbox.models.network_initial_state`.
+NETWORK_X0_SOURCE = "network_initial_state(seed=7)"
+
+
+def network_loop_initial_state(plant: Any) -> tuple[np.ndarray, str]:
+    """``(x0, source)`` of a network's observer-in-the-loop run: the design's ``x0``, else the figures' one.
+
+    ``design.x0`` when the model file gives one (``source = "design"``); otherwise
+    :func:`sptoolbox.models.network_initial_state` with seed 7, the initial state the report's network figures
+    start from (``source = "network_initial_state(seed=7)"``).
+    """
+    from ..models import network_initial_state
+
+    d = plant.design
+    if d.x0 is not None:
+        return np.asarray(d.x0, dtype=float), "design"
+    return network_initial_state(plant.network, seed=7), NETWORK_X0_SOURCE
+
+
+def _closed_loop_network(plant: Any, setup: Setup, est: OutputFeedbackADP, verdict: Verdict) -> ObserverLoop:
+    """``u = -K T x_hat`` with the network observer online, and ``u = -K T x``, from one initial state.
+
+    ``central``: the reduced gain on the cluster averages of the estimate, ``u_tilde = -K T x_hat``, entering
+    through ``B M`` (the learner's input matrix); ``full``: ``u = -K x_hat`` on every agent (``T = I``). The
+    observer starts as the learner's did (``x_hat(0) = 0``, ``W(0) = 0``, the seeded ``V(0)``). The initial state
+    is the design's ``x0``, else :func:`sptoolbox.models.network_initial_state` (seed 7, the report's network
+    figures' start; network25's design has no ``x0``): the result's ``x0_source`` says which. The costs are from
+    that one state, so ``J_state_feedback`` equals the verdict's ``J_on_full`` only with a design ``x0`` (without
+    one, the verdict's cost is the expectation over ``x0 ~ N(0, I)``). The horizon is ten time constants of the
+    slowest mode of the full closed loop (:func:`closed_loop_horizon`).
+    """
+    p = setup.parts
+    x0, source = network_loop_initial_state(plant)
+    horizon = closed_loop_horizon(np.inf if verdict.max_real_pole is None else verdict.max_real_pole)
+    return simulate_observer_loop(p["A"], p["B"], p["T"], est.K_, p["Q"], p["R"], est.observer_, x0,
+                                  horizon=horizon, start="initial", x0_source=source)
 
 
 def _judge_network(learner: NetworkOutputLearner) -> Any:
@@ -355,8 +394,10 @@ OUTPUT_SPECS = (
                 "judged against Kbar; then simulated with the observer in the loop"),
     *(LearnerSpec(name=f"output-{learner}", family="network", kind=f"output-{learner}",
                   prepare=_prepare_network(learner), band=_band_network(learner), simulate=_simulate, fit=_fit,
-                  judge=_judge_network(learner), description=description)
+                  judge=_judge_network(learner), closed_loop=_closed_loop_network, description=description)
       for learner, description in (
-          ("central", "cluster averages of one network observer's estimate; judged against the aggregate Kbar"),
-          ("full", "the whole estimate and every agent input; judged against the full LQR"))),
+          ("central", "cluster averages of one network observer's estimate; judged against the aggregate Kbar; "
+           "then simulated with the observer in the loop"),
+          ("full", "the whole estimate and every agent input; judged against the full LQR; then simulated with "
+           "the observer in the loop"))),
 )

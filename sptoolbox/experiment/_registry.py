@@ -148,13 +148,13 @@ def run_experiment(
     **options
         Learner options: ``observer_settings`` (:class:`ObserverSettings`; output learners), and for the network
         output learners ``C`` (measurement matrix, shape (q, n s)), ``intra_error``, ``inter_error``;
-        ``closed_loop=False`` skips the observer-in-the-loop simulation of the SP output learner.
+        ``closed_loop=False`` skips the observer-in-the-loop simulation of the output learners.
 
     Returns
     -------
     LearningRun
-        An :class:`OutputLearningRun` (with ``observer``) for the output learners; for the SP one also with
-        ``closed_loop`` (the learned gain on the observer's estimate, simulated: :func:`simulate_observer_loop`).
+        An :class:`OutputLearningRun` (with ``observer``) for the output learners, also with ``closed_loop``
+        (the learned gain on the observer's estimate, simulated: :func:`simulate_observer_loop`).
 
     Raises
     ------
@@ -395,6 +395,7 @@ def run_network_output_learning(
     C: np.ndarray | None = None,
     intra_error: float = 0.2,
     inter_error: float = 0.5,
+    closed_loop: bool = True,
 ) -> OutputLearningRun:
     """Observer-based learning on a clustered network: reduced (``central``) or full-dimensional (``full``).
 
@@ -417,16 +418,22 @@ def run_network_output_learning(
         What is measured (default :func:`network_output_matrix`).
     intra_error, inter_error : float
         Relative errors of the prior's intra- and inter-cluster couplings.
+    closed_loop : bool, default True
+        After learning, simulate the learned gain on the observer's estimate, ``u = -K T x_hat`` (``central``:
+        the reduced input through ``B M``; ``full``: ``T = I``), against the same gain on the true state, from
+        the design's ``x0`` or, without one (``network25``), :func:`sptoolbox.models.network_initial_state`
+        (``closed_loop.x0_source`` says which; :func:`simulate_observer_loop`). False skips it.
 
     Returns
     -------
     OutputLearningRun
-        ``learner_kind`` is ``"output-central"`` or ``"output-full"``.
+        ``learner_kind`` is ``"output-central"`` or ``"output-full"``; ``closed_loop`` the
+        :class:`ObserverLoop` (None with ``closed_loop=False``).
     """
     if learner not in ("central", "full"):
         raise ModelError(f"learner must be 'central' or 'full' for network output feedback; found {learner!r}")
     run = run_experiment(plant, f"output-{learner}", settings, observer_settings=observer_settings, C=C,
-                         intra_error=intra_error, inter_error=inter_error)
+                         intra_error=intra_error, inter_error=inter_error, closed_loop=closed_loop)
     assert isinstance(run, OutputLearningRun)
     return run
 

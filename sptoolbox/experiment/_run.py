@@ -205,8 +205,9 @@ class OutputLearningRun(LearningRun):
         What :meth:`to_dict` reports under ``observer`` (keys documented in docs/cli.md).
     closed_loop : ObserverLoop or None
         The learned gain applied to the observer's estimate, ``u = -K T x_hat``, and to the true slow state,
-        simulated from the design's ``x0`` (:func:`~sptoolbox.experiment.simulate_observer_loop`); SP plants
-        only (None for networks, or with ``closed_loop=False``). Reported under ``closed_loop``.
+        simulated from the design's ``x0`` (networks without one: :func:`sptoolbox.models.network_initial_state`)
+        (:func:`~sptoolbox.experiment.simulate_observer_loop`); None with ``closed_loop=False`` or for an SP plant
+        without ``x0``. Reported under ``closed_loop``.
     """
 
     observer: dict[str, Any] = field(default_factory=dict)

@@ -242,8 +242,9 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         row: dict[str, Any] = {"unknowns": unknowns, "min_learning_time_s": unknowns * T, "n_intervals": n_int}
         c0 = time.process_time()
         try:
+            # (the CPU column is simulate + observe + learn: no observer-in-the-loop simulation)
             run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
-                                              observer_settings)
+                                              observer_settings, closed_loop=False)
         except SptoolboxError as exc:
             err = getattr(exc, "estimation_error", None) or {}
             row.update(status="failed", cpu_s=time.process_time() - c0, error=str(exc), exploration_time_s=None,

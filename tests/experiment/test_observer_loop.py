@@ -21,7 +21,7 @@ from sptoolbox.experiment import (
 from sptoolbox.models import load_model
 
 CLOSED_LOOP_KEYS = {"stable", "criterion", "decay", "J", "J_state_feedback", "J_rel_gap", "rms_gap", "horizon",
-                    "observer_start", "method", "failure"}
+                    "observer_start", "method", "failure", "x0_source", "x0"}
 
 
 @pytest.fixture(scope="module", name="run")
@@ -46,6 +46,7 @@ def test_paper_plant_targets(run):
     assert set(d) == CLOSED_LOOP_KEYS
     assert d["stable"] is True and d["J"] == loop.J and d["rms_gap"] == loop.rms_gap
     assert "simulated decay" in d["criterion"] and "CVODES" in d["method"] and d["failure"] is None
+    assert d["x0_source"] == "design" and d["x0"] == [1.0, 2.0, 1.0, 0.0]
     assert "closed_loop_s" in run.timings
 
 
