@@ -59,15 +59,19 @@ def register(sub: Any) -> None:
         "model-free off-policy Kleinman iteration, and compare the learned gain with the model-based reference.",
     )
     p.add_argument("system", metavar="SYSTEM", nargs="?", help=SYSTEM_HELP + " (optional with --data --design)")
-    p.add_argument("--learner", choices=("slow", "full", "central", "decentral", "output"), default=None,
+    p.add_argument("--learner", choices=("slow", "full", "central", "decentral", "output", "output-full"),
+                   default=None,
                    help="slow: the slow state only (Algorithm 1; default for SP plants); full: the full state; "
                    "networks: central (cluster averages, default for networks) or decentral (Algorithm 3); "
                    "decentral on a plant whose model file has areas (sptoolbox import-andes): one slow learner per "
                    "area on its own rows of y and its own inputs, K block diagonal; "
-                   "output: from q = C x through the neuro-adaptive observer (Algorithm 2; plants with C)")
+                   "output: from q = C x through the neuro-adaptive observer (Algorithm 2; SP plants with C; on a "
+                   "network the reduced design on the cluster averages of the estimate); output-full: networks "
+                   "only, the full-dimensional observer design (the whole estimate, every agent input)")
     p.add_argument("--prior", choices=("informed", "paper"), default="informed",
-                   help="observer prior for --learner output (docs/output.md): informed (default; B and the fast "
-                   "rows of A known) or paper (A_hat 20 %% off in every block, B unknown)")
+                   help="observer prior for --learner output / output-full (docs/output.md): informed (default; SP "
+                   "plants: B and the fast rows of A known; networks: B known) or paper (SP plants: A_hat 20 %% off "
+                   "in every block; both: B unknown)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
                    help="seconds of initial data the learner drops (default: 10 time constants of the slowest "
@@ -131,6 +135,12 @@ _LEARNER_TEXT = {
     "output": "output feedback through the neuro-adaptive observer, Algorithm 2",
 }
 
+#: The output learners on a clustered network (one full-order observer of every agent).
+_NETWORK_OUTPUT_TEXT = {
+    "output": "reduced observer-based design: cluster averages of the network observer's estimate",
+    "output-full": "full-dimensional observer-based design: the whole estimate, every agent input",
+}
+
 
 _AREAS_TEXT = "area-wise decentralized design, one slow learner per area of the model file"
 
@@ -147,12 +157,16 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     if args.learner is None:
         args.learner = "central" if is_network else "slow"
     if is_network and args.learner == "slow":
-        raise ModelError("a clustered network has learners full, central and decentral; 'slow' is for SP plants")
+        raise ModelError("a clustered network has learners full, central, decentral, output and output-full; 'slow' "
+                         "is for SP plants")
     if not is_network and args.learner == "central":
         raise ModelError(f"--learner {args.learner} needs a clustered_network plant; {args.system} is not one")
-    if args.learner == "output" and (is_network or args.data):
-        raise ModelError("--learner output simulates an SP plant with an output matrix C (e.g. chow-kokotovic-output);"
-                         " networks and --data are not supported (see sptoolbox.paper.table_2 for networks)")
+    if not is_network and args.learner == "output-full":
+        raise ModelError(f"--learner output-full is the full-dimensional observer design of a clustered network; "
+                         f"{args.system or 'recorded data'} is not one (an SP plant with C: --learner output)")
+    if args.learner in ("output", "output-full") and args.data:
+        raise ModelError(f"--learner {args.learner} simulates the plant under a feedback of q = C x and runs the "
+                         "observer over it; --data is not supported")
     if args.workers != 1 and not (is_network and args.learner == "decentral"):
         raise ModelError(f"--workers applies to --learner decentral of a clustered network (per-cluster "
                          f"iterations); got --learner {args.learner}"
@@ -177,7 +191,12 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             import dataclasses
 
             plant = dataclasses.replace(plant, design=design_plant.design)
-        if args.learner == "output":
+        if args.learner in ("output", "output-full") and is_network:
+            from ..experiment import ObserverSettings, run_network_output_learning
+
+            run = run_network_output_learning(plant, "full" if args.learner == "output-full" else "central",
+                                              _settings(args), ObserverSettings(prior=args.prior))
+        elif args.learner == "output":
             from ..experiment import ObserverSettings, run_output_learning
 
             run = run_output_learning(plant, _settings(args), ObserverSettings(prior=args.prior))
@@ -207,7 +226,11 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         print_json(data)
         return EXIT_OK
     areas = data.get("areas")
-    what = _AREAS_TEXT if areas is not None else _LEARNER_TEXT[args.learner]
+    if areas is not None:
+        what = _AREAS_TEXT
+    else:
+        what = _NETWORK_OUTPUT_TEXT[args.learner] if is_network and args.learner.startswith("output") \
+            else _LEARNER_TEXT[args.learner]
     rows = [
         ("learner", f"{args.learner} ({what})"),
         ("system", f"{data['system']} (eps = {data['eps']:g})" if plant else f"recorded data {args.data}"),
@@ -274,9 +297,10 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         c = data["closed_loop"]
         verdict = "stable" if c["stable"] else "NOT stable" + (f" ({c['failure']})" if c["failure"] else "")
         gap = "" if c["J_rel_gap"] == "inf" else f" ({100 * c['J_rel_gap']:+.2g} %)"
-        rows.append(("observer in the loop", f"u = -K T x_hat over {c['horizon']:g} s from x0: {verdict} (simulated "
-                     f"decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with u = -K T x{gap}, slow-state "
-                     f"RMS gap {_fmt(c['rms_gap'])}"))
+        start = "x0" if c["x0_source"] == "design" else f"x0 = {c['x0_source']}"
+        rows.append(("observer in the loop", f"u = -K T x_hat over {c['horizon']:g} s from {start}: {verdict} "
+                     f"(simulated decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with u = -K T x{gap}, "
+                     f"slow-state RMS gap {_fmt(c['rms_gap'])}"))
     t = data["timings"]
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"
                  + (f" (observer {t['observe_s']:.3f} s)" if "observe_s" in t else "")))

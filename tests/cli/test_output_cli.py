@@ -77,8 +77,7 @@ def test_paper_prior_fails_with_one_line(capsys):
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["chow-kokotovic"], "output matrix C"),
-    (["network25"], "networks and --data are not supported"),
-    (["chow-kokotovic-output", "--data", "x.csv"], "networks and --data are not supported"),
+    (["chow-kokotovic-output", "--data", "x.csv"], "--data is not supported"),
     (["chow-kokotovic-output", "--prior", "exact"], "invalid choice"),
 ])
 def test_bad_input_exits_2(capsys, argv, message):
