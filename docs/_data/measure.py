@@ -631,6 +631,7 @@ def _output():
         "poles": ", ".join(f"{p[0]:.1f}" + (f" ± {abs(p[1]):.1f}j" if p[1] > 0 else "")
                            for p in poles if p[1] >= 0),
         **_observer_loop(run),
+        **_network_observer_loop(),
     }
 
 
@@ -670,6 +671,38 @@ def _observer_loop(run: Any) -> dict[str, str]:
         "loop_err_late": f"{err_late:.1g}",
         "loop_horizon": f"{loop.horizon:g} s",
         "loop_decay": sci(loop.decay, 1),
+    }
+
+
+def _network_observer_loop() -> dict[str, str]:
+    """The network loop: `sptoolbox learn network25 --learner output` (the reduced design), key closed_loop."""
+    import re
+
+    import scipy.linalg
+
+    from sptoolbox.models import load_model
+
+    d = cli_json("learn", "network25", "--learner", "output")
+    c = d["closed_loop"]
+    # The RMS of |T x| of the true-state loop over the same grid (its own x0 and gain; matrix exponentials).
+    net = load_model("network25").network
+    A, B, T = net.full().A, net.full().B @ net.M, net.T
+    Acl = A - B @ np.asarray(d["K"]) @ T
+    t = np.linspace(0.0, c["horizon"], int(round(c["horizon"] / 0.01)) + 1)
+    y = np.array([T @ scipy.linalg.expm(Acl * ti) @ np.asarray(c["x0"]) for ti in t])
+    y_rms = float(np.sqrt(np.mean(np.sum(y**2, axis=1))))
+    return {
+        "net_K_rel": pct(d["gap"]["K_rel"], 2),
+        "net_max_real_pole": f"{d['certificate']['max_real_pole']:.3f}",
+        "net_loop_states": re.search(r"(\d+) states", c["method"]).group(1),
+        "net_loop_J": f"{c['J']:.4g}",
+        "net_loop_J_sf": f"{c['J_state_feedback']:.4g}",
+        "net_loop_J_gap": pct(c["J_rel_gap"], 1),
+        "net_loop_rms_gap": f"{c['rms_gap']:.2g}",
+        "net_loop_rms_gap_rel": pct(c["rms_gap"] / y_rms, 1),
+        "net_loop_y_rms": f"{y_rms:.2g}",
+        "net_loop_horizon": f"{c['horizon']:g} s",
+        "net_loop_decay": sci(c["decay"], 1),
     }
 
 

@@ -245,6 +245,17 @@ output:
   loop_y_rms: '0.15'
   max_real_pole: '-0.535'
   max_slow: '0.040'
+  net_K_rel: 0.72 %
+  net_loop_J: '25.56'
+  net_loop_J_gap: 3.4 %
+  net_loop_J_sf: '24.73'
+  net_loop_decay: 2e-4
+  net_loop_horizon: 3.2 s
+  net_loop_rms_gap: '0.055'
+  net_loop_rms_gap_rel: 8.4 %
+  net_loop_states: '625'
+  net_loop_y_rms: '0.65'
+  net_max_real_pole: '-3.158'
   poles: -28.5, -82.0, -149.5 ± 7.9j
   rms_slow: '0.0247'
   rms_slow_rel: 1.3 %
