@@ -115,7 +115,7 @@ def test_cli_reference_and_learn_on_network(capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["learn", "network25", "--learner", "slow"], "learners full, central and decentral"),
+        (["learn", "network25", "--learner", "slow"], "learners full, central, decentral, output and output-full"),
         (["learn", "chow-kokotovic", "--learner", "central"], "needs a clustered_network plant"),
         (["learn", "network25", "--certify"], "--certify is available for SP plants"),
     ],
