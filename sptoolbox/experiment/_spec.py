@@ -84,7 +84,7 @@ class LearnerSpec:
         ``judge(plant, K) -> Verdict``.
     closed_loop : callable, optional
         ``closed_loop(plant, setup, learner, verdict) -> result with to_dict()``: the learned controller simulated
-        as it would be applied (the output learner of SP plants: the observer in the loop); None for the rest.
+        as it would be applied (the output learners: the observer in the loop); None for the rest.
     """
 
     name: str
