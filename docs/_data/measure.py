@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import functools
 import os
 import platform
 import sys
@@ -746,13 +747,19 @@ def _output_tuning():
     return out
 
 
+@functools.cache
+def _table_2_result():
+    """One paper.table_2() for both of its groups (about two minutes: the shaped full design observes 160 s)."""
+    from sptoolbox import paper
+
+    return paper.table_2()
+
+
 @group("table_2")
 def _table_2():
     """paper.table_2(): the network output-feedback designs (deterministic columns)."""
-    from sptoolbox import paper
-
-    t = paper.table_2()
-    f, r = t["full"], t["reduced"]
+    t = _table_2_result()
+    f, r, sh = t["full"], t["reduced"], t["full_shaped"]
     d = f["diagnosis"] or {}
     out = {
         "full_status": f["status"],
@@ -771,6 +778,23 @@ def _table_2():
             "full_tolerated_rel": pct(d["tolerated_error_relative"], 3),
             "full_tolerance_factor": f"{d['error_relative'] / d['tolerated_error_relative']:.0f}",
         })
+    out["shaped_status"] = sh["status"]
+    if sh["status"] == "ok":  # the full design with shaped exploration (within_cluster_gain)
+        loop = sh["closed_loop"]
+        out.update({
+            "shaped_gain": f"{sh['within_cluster_gain']:g}",
+            "shaped_intervals": f"{sh['n_intervals']:,}",
+            "shaped_exploration": f"{sh['exploration_time_s']:.0f} s",
+            "shaped_K_rel": pct(sh["K_rel_gap"], 0),
+            "shaped_J_ratio": f"{sh['J_ratio']:.3f}",
+            "shaped_condition": f"{sh['condition']:.1e}",
+            "shaped_rms_rel": pct(sh["rms_error_signal_relative"], 0),
+            "shaped_loop": "stable" if loop["stable"] else "NOT stable",
+            "shaped_loop_J_gap": pct(loop["J_rel_gap"], 1),
+        })
+    loop = r["closed_loop"]
+    out.update({"reduced_loop": "stable" if loop["stable"] else "NOT stable",
+                "reduced_loop_J_gap": pct(loop["J_rel_gap"], 1), "reduced_loop_rms_gap": f"{loop['rms_gap']:.2g}"})
     return out
 
 
@@ -799,10 +823,10 @@ def _table_1_cpu():
 @group("table_2_cpu", machine=True)
 def _table_2_cpu():
     """paper.table_2(): CPU seconds (simulate + observe + learn, one run) of the two output-feedback designs."""
-    from sptoolbox import paper
-
-    t = paper.table_2()
-    return {"full": f"{t['full']['cpu_s']:#.2g} s", "reduced": f"{t['reduced']['cpu_s']:#.2g} s"}
+    t = _table_2_result()
+    shaped = t["full_shaped"]["cpu_s"]
+    return {"full": f"{t['full']['cpu_s']:#.2g} s", "reduced": f"{t['reduced']['cpu_s']:#.2g} s",
+            "shaped": "-" if shaped is None else f"{shaped:#.2g} s"}
 
 
 @group("network25")

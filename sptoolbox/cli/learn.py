@@ -31,6 +31,19 @@ __all__ = ["DEMO_FIGURE", "register"]
 DEMO_FIGURE = "sptoolbox-demo-convergence.png"  # the demo's figure when --figure is not given
 
 
+def _gain(text: str) -> float:
+    """argparse type of ``--within-cluster-gain``: a finite number of at least 1."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 1):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 1, got {text!r}")
+    return value
+
+
 def _add_experiment_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=_positive_int, default=None, metavar="N",
                    help="learning intervals to record after the discard window (default: SP / LTI plants, enough "
@@ -72,6 +85,11 @@ def register(sub: Any) -> None:
                    help="observer prior for --learner output / output-full (docs/output.md): informed (default; SP "
                    "plants: B and the fast rows of A known; networks: B known) or paper (SP plants: A_hat 20 %% off "
                    "in every block; both: B unknown)")
+    p.add_argument("--within-cluster-gain", type=_gain, default=None, metavar="G",
+                   help="--learner output-full only: explore G times more strongly in the within-cluster "
+                   "directions of the agent inputs than in the cluster-wide ones (G >= 1; default 1, unshaped). "
+                   "network25's full design learns with G = 20 and --samples 16000 and fails unshaped "
+                   "(docs/output.md)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",
                    help="seconds of initial data the learner drops (default: 10 time constants of the slowest "
@@ -164,6 +182,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     if not is_network and args.learner == "output-full":
         raise ModelError(f"--learner output-full is the full-dimensional observer design of a clustered network; "
                          f"{args.system or 'recorded data'} is not one (an SP plant with C: --learner output)")
+    if args.within_cluster_gain is not None and args.learner != "output-full":
+        raise ModelError(f"--within-cluster-gain shapes the exploration of --learner output-full (a clustered "
+                         f"network's full-dimensional observer design); got --learner {args.learner}")
     if args.learner in ("output", "output-full") and args.data:
         raise ModelError(f"--learner {args.learner} simulates the plant under a feedback of q = C x and runs the "
                          "observer over it; --data is not supported")
@@ -195,7 +216,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             from ..experiment import ObserverSettings, run_network_output_learning
 
             run = run_network_output_learning(plant, "full" if args.learner == "output-full" else "central",
-                                              _settings(args), ObserverSettings(prior=args.prior))
+                                              _settings(args), ObserverSettings(prior=args.prior),
+                                              within_cluster_gain=args.within_cluster_gain)
         elif args.learner == "output":
             from ..experiment import ObserverSettings, run_output_learning
 

@@ -45,6 +45,7 @@ from ._output import (
     observer_error_map,
     output_behaviour_gain,
     sp_observer_prior,
+    within_cluster_shaping,
 )
 from ._registry import (
     LEARNERS,
@@ -121,4 +122,5 @@ __all__ = [
     "simulate_experiment",
     "simulate_observer_loop",
     "sp_observer_prior",
+    "within_cluster_shaping",
 ]

@@ -42,6 +42,7 @@ __all__ = [
     "network_observer_prior",
     "NetworkOutputLearner",
     "network_loop_initial_state",
+    "within_cluster_shaping",
     "OUTPUT_SPECS",
 ]
 
@@ -207,6 +208,43 @@ def network_observer_prior(network: Any, *, intra_error: float = 0.2, inter_erro
     return np.kron(np.eye(n), np.asarray(network.F)) - np.kron(L, np.eye(s)) - shift * np.eye(n * s)
 
 
+def within_cluster_shaping(network: Any, gain: float) -> np.ndarray:
+    """Input shaping ``W = P + gain (I - P)``: exploration ``gain`` times stronger within clusters than across.
+
+    ``P = M M^+`` projects an agent input onto its cluster-constant part (``M`` maps cluster inputs to agent
+    inputs), so ``W e`` leaves the part of an exploration ``e`` that moves whole clusters as it is and multiplies
+    the part that moves agents against their cluster mates by ``gain``. The full-order design needs this on a
+    clustered network: its within-cluster (fast) directions are excited only weakly by an unshaped exploration, so
+    its data matrix is so ill-conditioned that the observer's estimation error decides the gain
+    (docs/output.md, "Networks and Table 2"). Uses only the cluster membership, as Algorithm 3 does.
+
+    Parameters
+    ----------
+    network : ClusteredNetwork
+    gain : float
+        ``>= 1``; 1 gives ``W = I`` (no shaping).
+
+    Returns
+    -------
+    ndarray of shape (m, m)
+        ``m`` agent inputs.
+
+    Raises
+    ------
+    ModelError
+        ``gain`` is not a finite number of at least 1.
+    """
+    try:
+        g = float(gain)
+    except (TypeError, ValueError):
+        raise ModelError(f"within_cluster_gain must be a number >= 1; got {gain!r}") from None
+    if not (np.isfinite(g) and g >= 1.0):
+        raise ModelError(f"within_cluster_gain must be a finite number >= 1; got {gain!r}")
+    M = np.asarray(network.M, dtype=float)
+    P = M @ np.linalg.pinv(M)
+    return P + g * (np.eye(M.shape[0]) - P)
+
+
 # --- the pipeline steps of the observer learners -----------------------------------------------------------------
 
 
@@ -275,9 +313,15 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
                  f"couplings x {1 + intra_error:g}, inter-cluster x {1 + inter_error:g}; "
                  + ("B unknown (no B_hat)" if B_hat is None else f"B_hat = {1 + inp:g} x the true input matrix")
                  + f"; C measures {C.shape[0]} of {net.n_states} states")
+        gain = options.get("within_cluster_gain")
+        if gain is not None and learner != "full":
+            raise ModelError("within_cluster_gain shapes the agent inputs of the full-order design (output-full); "
+                             f"the {learner} design explores the cluster inputs, which have no within-cluster part")
+        shaping = None if gain is None or float(gain) == 1.0 else within_cluster_shaping(net, gain)
         parts = {"observer": observer, "A": A, "B": Bin, "C": C, "system": LTISystem(A, Bin), "T": T_map,
                  "fast_map": None if learner == "full" else net.G.toarray(), "Q": Q, "R": R, "K0": K0_learn,
-                 "average": net.T, "prior": prior}
+                 "average": net.T, "prior": prior, "shaping": shaping,
+                 "within_cluster_gain": None if shaping is None else float(gain)}
         fast_decay_rate = net.to_sp().system.fast_decay_rate
         return Setup(dims=(T_map.shape[0], Bin.shape[1]), n_explore=Bin.shape[1], K0=K0q,
                      default_discard=boundary_layer(fast_decay_rate, design.slowest_rate), parts=parts)
@@ -293,13 +337,26 @@ def _band_network(learner: NetworkOutputLearner) -> Any:
 
 
 def _simulate(plant: Any, setup: Setup, exploration: Any, n_record: int, settings: LearningSettings) -> Trajectory:
-    """The plant under ``u = -K0_q q + e(t)``, recording ``q = C x`` (and the true ``x`` for judging)."""
+    """The plant under ``u = -K0_q q + W e(t)``, recording ``q = C x`` (and the true ``x`` for judging).
+
+    ``W`` is the input shaping of :func:`within_cluster_shaping` (``I`` without one). Shaped, the plant is
+    simulated exactly as ``(A, B W)`` under ``u_s = -W^-1 K0_q q + e``, and the record's input is ``u = W u_s``,
+    the input the plant received.
+    """
+    from ..models import LTISystem
     from ..sim import simulate
 
     p = setup.parts
-    return simulate(p["system"], exploration, n_intervals=n_record, interval=settings.interval,
-                    substeps=settings.substeps, K0=setup.K0, x0=plant.design.x0, measure=p["C"],
+    W = p.get("shaping")
+    system, K0 = p["system"], setup.K0
+    if W is not None:
+        system, K0 = LTISystem(p["A"], p["B"] @ W), np.linalg.solve(W, setup.K0)
+    traj = simulate(system, exploration, n_intervals=n_record, interval=settings.interval,
+                    substeps=settings.substeps, K0=K0, x0=plant.design.x0, measure=p["C"],
                     noise_std=settings.noise_std, seed=settings.seed)
+    if W is None:
+        return traj
+    return Trajectory(t=traj.t, u=traj.u @ W.T, y=traj.y, x=traj.x, interval=traj.interval)
 
 
 def _fit(plant: Any, setup: Setup, traj: Trajectory, settings: LearningSettings,
@@ -310,7 +367,15 @@ def _fit(plant: Any, setup: Setup, traj: Trajectory, settings: LearningSettings,
     est = OutputFeedbackADP(observer=p["observer"], T=p["T"], fast_map=p["fast_map"], Q=p["Q"], R=p["R"],
                             K0=p["K0"], tol=settings.tol, max_iter=settings.max_iter, discard=discard,
                             interval=settings.interval)
-    predicted = _fit_with_prediction(est, traj, E, p["average"])
+    try:
+        predicted = _fit_with_prediction(est, traj, E, p["average"])
+    except ConvergenceError as exc:
+        if p["fast_map"] is None and p.get("shaping") is None and "is indefinite" in str(exc):
+            # The full design of a clustered network: the measured way out (docs/output.md, Networks and Table 2).
+            exc.args = (str(exc).splitlines()[0] + "; the full design of a clustered network needs its exploration "
+                        "shaped toward the within-cluster directions: within_cluster_gain=20 with n_intervals=16000 "
+                        "(CLI: --within-cluster-gain 20 --samples 16000), or use the reduced design",)
+        raise
     summary = _observer_summary(est, setup.K0, predicted, p["prior"])
     if p["fast_map"] is None and hasattr(plant, "network"):
         # rms_error_slow of the full design is still reported on the cluster averages, for comparison.

@@ -147,7 +147,8 @@ def run_experiment(
     settings : LearningSettings, optional
     **options
         Learner options: ``observer_settings`` (:class:`ObserverSettings`; output learners), and for the network
-        output learners ``C`` (measurement matrix, shape (q, n s)), ``intra_error``, ``inter_error``;
+        output learners ``C`` (measurement matrix, shape (q, n s)), ``intra_error``, ``inter_error``,
+        ``within_cluster_gain`` (``output-full``: :func:`within_cluster_shaping`);
         ``closed_loop=False`` skips the observer-in-the-loop simulation of the output learners.
 
     Returns
@@ -210,13 +211,15 @@ def run_experiment(
             f"{verdict.max_real_pole:.4g}): do not apply it; see the uncertainty and the settings that were used",
             SptoolboxWarning)
     uncertainty, seconds = gain_uncertainty(est, settings)
-    closed_loop, t3 = None, time.perf_counter()
+    closed_loop, t3, c3 = None, time.perf_counter(), time.process_time()
     if spec.closed_loop is not None and options.get("closed_loop", True):
         closed_loop = spec.closed_loop(plant, setup, est, verdict)
-    loop_seconds = time.perf_counter() - t3
+    loop_seconds, loop_cpu = time.perf_counter() - t3, time.process_time() - c3
     common = dict(learner=est, learner_kind=spec.kind, trajectory=traj, plant=plant, settings=settings,
                   exploration=exploration, discard=discard, uncertainty=uncertainty, notes=setup.notes,
                   **verdict.as_dict())
+    if setup.parts.get("within_cluster_gain") is not None:  # (shaped exploration: in the JSON's exploration)
+        common["extra"] = {**common["extra"], "within_cluster_gain": setup.parts["within_cluster_gain"]}
     if observer is None:
         timings = {"simulate_s": t1 - t0, "learn_s": t2 - t1}
     else:
@@ -225,6 +228,7 @@ def run_experiment(
         timings["uncertainty_s"] = seconds
     if closed_loop is not None:
         timings["closed_loop_s"] = loop_seconds
+        timings["closed_loop_cpu_s"] = loop_cpu  # (process CPU, for CPU-time tables that leave the loop out)
     if observer is None:
         return LearningRun(timings=timings, **common)
     return OutputLearningRun(timings=timings, observer=observer, closed_loop=closed_loop, **common)
@@ -396,6 +400,7 @@ def run_network_output_learning(
     intra_error: float = 0.2,
     inter_error: float = 0.5,
     closed_loop: bool = True,
+    within_cluster_gain: float | None = None,
 ) -> OutputLearningRun:
     """Observer-based learning on a clustered network: reduced (``central``) or full-dimensional (``full``).
 
@@ -423,6 +428,10 @@ def run_network_output_learning(
         the reduced input through ``B M``; ``full``: ``T = I``), against the same gain on the true state, from
         the design's ``x0`` or, without one (``network25``), :func:`sptoolbox.models.network_initial_state`
         (``closed_loop.x0_source`` says which; :func:`simulate_observer_loop`). False skips it.
+    within_cluster_gain : float, optional
+        ``full`` only: explore ``within_cluster_gain`` times more strongly in the within-cluster directions of the
+        agent inputs than in the cluster-wide ones (:func:`within_cluster_shaping`; ``>= 1``). On ``network25``
+        the full design learns with 20 and 16,000 intervals and fails unshaped (docs/output.md).
 
     Returns
     -------
@@ -432,8 +441,9 @@ def run_network_output_learning(
     """
     if learner not in ("central", "full"):
         raise ModelError(f"learner must be 'central' or 'full' for network output feedback; found {learner!r}")
+    shaping = {} if within_cluster_gain is None else {"within_cluster_gain": within_cluster_gain}
     run = run_experiment(plant, f"output-{learner}", settings, observer_settings=observer_settings, C=C,
-                         intra_error=intra_error, inter_error=inter_error, closed_loop=closed_loop)
+                         intra_error=intra_error, inter_error=inter_error, closed_loop=closed_loop, **shaping)
     assert isinstance(run, OutputLearningRun)
     return run
 

@@ -86,7 +86,8 @@ class LearningRun:
     max_real_pole : float or None
         Largest real part of the full closed-loop eigenvalues.
     timings : dict
-        ``simulate_s`` and ``learn_s`` in seconds.
+        ``simulate_s`` and ``learn_s`` in seconds (wall clock); where they ran, ``observe_s``,
+        ``uncertainty_s``, ``closed_loop_s`` and ``closed_loop_cpu_s`` (process CPU of the observer loop).
     settings : LearningSettings or None
     exploration : object or None
         The exploration signal used in simulation.
@@ -176,6 +177,8 @@ class LearningRun:
                                                     np.sqrt(0.5 * np.sum(self.exploration.amplitudes**2, axis=1))],
                                   "seed": None if self.settings is None else self.settings.seed,
                                   "rule": dict(self.notes)}
+            if "within_cluster_gain" in self.extra:
+                out["exploration"]["within_cluster_gain"] = float(self.extra["within_cluster_gain"])
         return out
 
 

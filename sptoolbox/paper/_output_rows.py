@@ -58,16 +58,27 @@ def _section_7_3_rows(result: Any) -> list[Row]:
     ]
 
 
+#: Table 2's designs: (key in ``table_2()``, label, the paper's design whose numbers it is compared with).
+_ROWS = (("full", "full output feedback", "full"),
+         ("full_shaped", "full output feedback, shaped exploration", "full"),
+         ("reduced", "reduced output feedback", "reduced"))
+
+
 def _status_text(row: dict[str, Any] | None) -> str:
     if row is None:
         return "not run"
+    if row.get("status") == "not run":
+        return "not run (" + (row.get("error") or "") + ")"
     if row.get("status") == "failed":
         error = row.get("error") or ""
         if "is indefinite" in error:
             return "FAILED: P_0 indefinite (the first policy evaluation, on the estimate)"
         return "FAILED: " + error.split(": ", 1)[-1][:120]
     stable = "stabilizes the plant" if row.get("stable") else "does NOT stabilize the plant"
-    return f"learns: K {_fmt(row.get('K_rel_gap'), 2)} from the reference, {stable}"
+    ratio, gap = row.get("J_ratio"), row.get("K_rel_gap")
+    cost = "" if ratio is None else f", cost {ratio:.3f} x the reference's"
+    k = "K" if gap is None else f"K {100 * gap:.2g} %"
+    return f"learns: {k} from the reference{cost}, {stable}"
 
 
 def _diagnosis_text(row: dict[str, Any]) -> str:
@@ -86,6 +97,21 @@ def _diagnosis_text(row: dict[str, Any]) -> str:
     return text + ". The estimation error, not the behaviour gain or the transient, is at fault (docs/output.md)."
 
 
+def _reference_text(key: str, row: dict[str, Any]) -> str:
+    if key == "reduced":
+        return "Reference: the aggregate slow model's Kbar."
+    if key == "full":
+        return "Reference: the full LQR."
+    gain = row.get("within_cluster_gain")
+    cond = row.get("condition")
+    return ("Not in the paper: the full design with its exploration "
+            + ("" if gain is None else f"{gain:g} times ")
+            + "stronger within clusters than across (within_cluster_gain) and "
+            + ("" if row.get("n_intervals") is None else f"{row['n_intervals']:,} ") + "intervals"
+            + ("" if cond is None else f"; data matrix condition {cond:.2g}")
+            + ". Reference: the full LQR (docs/output.md).")
+
+
 def _table_2_rows(result: Any) -> list[Row]:
     published = PAPER["table_2"]
     t2 = result.numbers.get("table_2")
@@ -94,41 +120,49 @@ def _table_2_rows(result: Any) -> list[Row]:
         return [Row("Table 2", f"{label}, {design}", f"{published[key][design]:g} s", "not run", "-", why)
                 for key, label in (("min_learning_time_s", "ideal min. learning time"), ("cpu_s", "CPU time"))
                 for design in _DESIGNS]
-    rows = [
-        Row("Table 2", f"status, {design} output feedback", f"learns (Fig. {13 if design == 'full' else 14})",
-            _status_text(t2.get(design)),
-            "-", _diagnosis_text(t2[design]) if (t2.get(design) or {}).get("status") == "failed" else
-            ("Reference: the full LQR." if design == "full" else "Reference: the aggregate slow model's Kbar."))
-        for design in _DESIGNS
-    ]
-    for key, label in (("min_learning_time_s", "ideal min. learning time"), ("exploration_time_s", "learning time"),
-                       ("cpu_s", "CPU time")):
-        pub_key = "exploration_s" if key == "exploration_time_s" else key
-        for design in _DESIGNS:
-            row = t2.get(design) or {}
-            ours = row.get(key)
-            pub = _get(published, pub_key, design)
+    designs = [(key, label, paper_key) for key, label, paper_key in _ROWS if key in t2]
+    rows = []
+    for key, label, paper_key in designs:
+        row = t2[key] or {}
+        pub = (f"learns (Fig. {13 if paper_key == 'full' else 14})" if key != "full_shaped"
+               else "- (not in the paper)")
+        why = _diagnosis_text(row) if row.get("status") == "failed" else _reference_text(key, row)
+        rows.append(Row("Table 2", f"status, {label}", pub, _status_text(row), "-", why))
+    for metric, name in (("min_learning_time_s", "ideal min. learning time"), ("exploration_time_s", "learning time"),
+                         ("cpu_s", "CPU time")):
+        pub_metric = "exploration_s" if metric == "exploration_time_s" else metric
+        for key, label, paper_key in designs:
+            row = t2.get(key) or {}
+            ours = row.get(metric)
+            pub = _get(published, pub_metric, paper_key)
             failed = row.get("status") == "failed"
             if ours is None:
-                text = "none (learning failed)" if failed else "-"
+                text = {"failed": "none (learning failed)", "not run": "not run"}.get(row.get("status"), "-")
             else:
-                text = f"{ours:.3g} s" + (" until it failed" if failed and key == "cpu_s" else "")
-            if key == "min_learning_time_s":
+                text = f"{ours:.3g} s" + (" until it failed" if failed and metric == "cpu_s" else "")
+            if metric == "min_learning_time_s":
                 why = "From sptoolbox.paper.table_2; our unknown count as in Table 1 (a count, not a measurement)."
-            elif key == "exploration_time_s":
-                why = ("Exploration recorded after the discard window: the same 1,900 intervals of 0.01 s for both "
-                       "designs (the paper explores about 20 s for the full and 1 s for the reduced one).")
+            elif metric == "exploration_time_s":
+                n = row.get("n_intervals")
+                why = ("Exploration recorded after the discard window" + ("" if n is None else f": {n:,} intervals "
+                       "of 0.01 s") + " (the paper explores about 20 s for the full design and 1 s for the reduced "
+                       "one).")
             else:
-                why = ("Simulate, observe, learn" + (" and fail" if failed else "") + "; one run, process CPU time. "
-                       "Different machines and languages: compare ratios.")
-            rows.append(Row("Table 2", f"{label}, {design} output feedback",
-                            "-" if pub is None else f"{_fmt(pub)} s", text,
-                            "-" if key == "cpu_s" or failed else _rel(ours, pub), why))
-    red = t2.get("reduced") or {}
-    rows.append(Row("Table 2", "reduced design with the observer in the loop", "stable (Theorem 4)",
-                    _loop_text(red.get("closed_loop")), "-",
-                    "u = -M K T x_hat with the network observer online, against the same gain on the true cluster "
-                    "averages (docs/output.md)."))
+                why = ("Simulate, observe, learn" + (" and fail" if failed else "") + "; one run, process CPU time, "
+                       "the observer-in-the-loop run left out. Different machines and languages: compare ratios.")
+            rows.append(Row("Table 2", f"{name}, {label}", "-" if pub is None else f"{_fmt(pub)} s", text,
+                            "-" if metric == "cpu_s" or ours is None or (failed and metric != "min_learning_time_s")
+                            else _rel(ours, pub), why))
+    for key, label, _ in designs:
+        row = t2.get(key) or {}
+        if row.get("status") != "ok":
+            continue
+        what = "u = -M K T x_hat" if key == "reduced" else "u = -K x_hat"
+        truth = "the true cluster averages" if key == "reduced" else "the true state"
+        rows.append(Row("Table 2", f"{label.replace('output feedback', 'design')} with the observer in the loop",
+                        "stable (Theorem 4)", _loop_text(row.get("closed_loop")), "-",
+                        f"{what} with the network observer online, against the same gain on {truth} "
+                        "(docs/output.md)."))
     p73 = PAPER["7.3"]["network_slow_eigenvalues"]
     ours = [v for v in _network_slow_eigenvalues() if abs(v) > 1e-9]
     rows.append(Row("Table 2", "network slow eigenvalues (nonzero)", _fmt(p73, 3), _fmt(ours, 3),

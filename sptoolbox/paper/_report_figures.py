@@ -192,6 +192,22 @@ def _table_2_figures(result: Any, add: Callable[..., None], missing: Callable[[s
             lambda p: sf.figure_estimates(traj.t, traj.x, obs.x_hat_, p, maps=[(agents, "unmeasured agents", "x")],
                                           discard=discard, t_end=10.0, failure=failure,
                                           title="Full-dimensional output feedback: agent estimates"))
+    shaped = runs.get("table_2_full_shaped")
+    if shaped is not None and not isinstance(shaped, dict):
+        add("Table 2", "fig13b_network_full_shaped.png",
+            "The full-dimensional design with shaped exploration (within-cluster directions excited more strongly; "
+            "not in the paper), which learns: unmeasured agents, their estimates and the error.",
+            lambda p: sf.figure_estimates(shaped.trajectory.t, shaped.trajectory.x, shaped.learner.x_hat_, p,
+                                          maps=[(agents, "unmeasured agents", "x")],
+                                          discard=shaped.learner.transient_discarded_, t_end=10.0,
+                                          title="Full-dimensional output feedback, shaped exploration"))
+        if getattr(shaped, "closed_loop", None) is not None:
+            add("Table 2", "fig13c_network_full_loop.png",
+                "The shaped full design's learned gain with the observer in the loop, u = -K x_hat, against the "
+                "same gain on the true state (cluster averages shown; not a figure of the paper).",
+                lambda p: sf.figure_network_observer_loop(shaped, p))
+    elif shaped is not None:
+        missing("Table 2", "the shaped full design's figures", "its learning failed")
     red = runs.get("table_2_reduced")
     if red is None or isinstance(red, dict):
         missing("Table 2", "Fig. 14 (the reduced design)", "its learning failed" if red is not None else "not run")

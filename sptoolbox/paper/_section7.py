@@ -243,24 +243,35 @@ def section_7_3(
     return (out, {"output": run}) if return_runs else out
 
 
+#: Table 2's full-order design with shaped exploration: the within-cluster gain and the record that make it learn
+#: (measured: 20 learns on seeds 0-2 at 16,000 intervals; 10 and 50 fail, as does 20 at 8,000).
+SHAPED_FULL_GAIN = 20.0
+SHAPED_FULL_INTERVALS = 16000
+
+
 def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int | None = None,
-            observer_settings: Any = None, return_runs: bool = False
+            observer_settings: Any = None, return_runs: bool = False, quick: bool = False,
+            within_cluster_gain: float = SHAPED_FULL_GAIN, n_intervals_shaped: int = SHAPED_FULL_INTERVALS,
             ) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Table 2 on ``network25``: full-dimensional vs reduced observer-based (output-feedback) designs.
 
-    Both designs use one full-order neuro-adaptive observer (:func:`sptoolbox.experiment.
+    Every design uses one full-order neuro-adaptive observer (:func:`sptoolbox.experiment.
     run_network_output_learning`): ``A_hat`` with intra-cluster couplings 20 % and inter-cluster couplings 50 % off
     the true ones (paper Section 7.3), ``C`` measuring two agents per cluster, the default
     :class:`~sptoolbox.experiment.ObserverSettings`. The reduced design learns from the cluster averages of
     the estimate (40 unknowns), the full one from the whole estimate (950 unknowns). "Minimum learning time" is
     ``unknowns * T`` as in :func:`table_1`; CPU time is this toolbox's (simulate, observe, learn; one run each,
-    ``time.process_time``), not the paper's MATLAB.
+    ``time.process_time``, the observer-in-the-loop simulation left out), not the paper's MATLAB.
 
-    A design whose learning fails is reported with ``status = "failed"``, the CPU time spent until the failure,
-    the reason, and a ``diagnosis`` measured on the same record (:func:`_estimate_diagnosis`): the learner refitted
-    on the true state, and the largest fraction of the observer's actual error it tolerates. The full design fails
-    on network25: its 950-unknown data matrix is so ill-conditioned that an estimate a fraction of a percent off
-    makes ``P_0`` indefinite.
+    Three designs: ``full``, the full-order design as the paper runs it (the default exploration, ``n_intervals``
+    intervals); ``full_shaped``, the same learner with the exploration ``within_cluster_gain`` times stronger in
+    the within-cluster directions (:func:`sptoolbox.experiment.within_cluster_shaping`) and ``n_intervals_shaped``
+    intervals; ``reduced``. A design whose learning fails is reported with ``status = "failed"``, the CPU time
+    spent until the failure, the reason, and a ``diagnosis`` measured on the same record
+    (:func:`_estimate_diagnosis`): the learner refitted on the true state, and the largest fraction of the
+    observer's actual error it tolerates. The unshaped full design fails on network25: its 950-unknown data matrix
+    is so ill-conditioned that an estimate a fraction of a percent off makes ``P_0`` indefinite; the shaped one
+    conditions it well enough to learn. Each design that learns is then run with the observer in the loop.
 
     Parameters
     ----------
@@ -273,15 +284,22 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         Also return what the figures need per design: the :class:`~sptoolbox.experiment.OutputLearningRun` of a
         design that learned, or for a failed one a dict with its ``trajectory``, fitted ``observer``,
         ``discard`` and ``error``.
+    quick : bool, default False
+        Skip ``full_shaped`` (about a minute: 160 s of exploration observed); its row then has
+        ``status = "not run"``.
+    within_cluster_gain : float, default 20
+    n_intervals_shaped : int, default 16000
 
     Returns
     -------
     dict
-        Per design (``full``, ``reduced``): ``status`` ("ok" or "failed"), ``unknowns``, ``min_learning_time_s``,
-        ``exploration_time_s``, ``cpu_s``, ``observe_s``, ``learn_s``, ``K_rel_gap``, ``stable``,
-        ``rms_error_slow`` (of the cluster averages), ``rms_error_signal`` and ``rms_error_signal_relative`` (of
-        the signal the design learns from: the averages, or the whole state), ``closed_loop`` (the learned gain
-        with the observer online, ``ObserverLoop.to_dict()``, when the run simulated it), ``error``,
+        Per design (``full``, ``full_shaped``, ``reduced``): ``status`` ("ok", "failed" or "not run"),
+        ``unknowns``, ``min_learning_time_s``, ``n_intervals``, ``within_cluster_gain`` (1 unshaped),
+        ``exploration_time_s``, ``cpu_s``, ``observe_s``, ``learn_s``, ``K_rel_gap``, ``stable``, ``J_ratio``
+        (the learned gain's cost on the plant over the reference gain's), ``condition`` (of the learner's data
+        matrix), ``rms_error_slow`` (of the cluster averages), ``rms_error_signal`` and
+        ``rms_error_signal_relative`` (of the signal the design learns from: the averages, or the whole state),
+        ``closed_loop`` (the learned gain with the observer online, ``ObserverLoop.to_dict()``), ``error``,
         ``diagnosis`` (failed designs); the published numbers under ``paper``. With ``return_runs`` a pair
         ``(numbers, runs)``.
     """
@@ -296,34 +314,45 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     runs: dict[str, Any] = {}
     rs = net.n_clusters * net.state_dim
     sizes = {"full": (net.n_states, net.n_inputs), "reduced": (rs, rs)}
-    for name, learner, n_int in (("full", "full", n_intervals),
-                                 ("reduced", "central", n_intervals_reduced or n_intervals)):
-        dim, m = sizes[name]
+    designs = (("full", "full", n_intervals, 1.0),
+               ("full_shaped", "full", n_intervals_shaped, float(within_cluster_gain)),
+               ("reduced", "central", n_intervals_reduced or n_intervals, 1.0))
+    for name, learner, n_int, gain in designs:
+        dim, m = sizes[learner if learner == "full" else "reduced"]
         unknowns = n_unknowns(dim, m)
-        row: dict[str, Any] = {"unknowns": unknowns, "min_learning_time_s": unknowns * T, "n_intervals": n_int}
+        row: dict[str, Any] = {"unknowns": unknowns, "min_learning_time_s": unknowns * T, "n_intervals": n_int,
+                               "within_cluster_gain": gain}
+        empty = dict(exploration_time_s=None, observe_s=None, learn_s=None, K_rel_gap=None, stable=None,
+                     J_ratio=None, condition=None, rms_error_slow=None, rms_error_signal=None,
+                     rms_error_signal_relative=None, closed_loop=None, diagnosis=None)
+        if quick and name == "full_shaped":
+            row.update(status="not run", cpu_s=None, error="--quick skips the shaped full design (about a minute)",
+                       **empty)
+            out[name] = row
+            continue
         c0 = time.process_time()
         try:
-            # (the CPU column is simulate + observe + learn: no observer-in-the-loop simulation)
             run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
-                                              observer_settings, closed_loop=False)
+                                              observer_settings, within_cluster_gain=None if gain == 1.0 else gain)
         except SptoolboxError as exc:
             cpu = time.process_time() - c0
             err = getattr(exc, "estimation_error", None) or {}
-            row.update(status="failed", cpu_s=cpu, error=str(exc), exploration_time_s=None,
-                       observe_s=None, learn_s=None, K_rel_gap=None, stable=None, rms_error_slow=None,
-                       rms_error_signal=err.get("rms_slow"), rms_error_signal_relative=err.get("rms_slow_relative"),
-                       closed_loop=None, diagnosis=None)
+            row.update(status="failed", cpu_s=cpu, error=str(exc), **empty)
+            row.update(rms_error_signal=err.get("rms_slow"), rms_error_signal_relative=err.get("rms_slow_relative"))
             if getattr(exc, "observer", None) is not None and getattr(exc, "trajectory", None) is not None:
                 row["diagnosis"] = _estimate_diagnosis(plant, learner, exc, seed=seed)
                 runs[name] = {"trajectory": exc.trajectory, "observer": exc.observer,  # type: ignore[attr-defined]
                               "discard": exc.discard, "error": str(exc)}  # type: ignore[attr-defined]
         else:
             obs = run.observer
-            loop = getattr(run, "closed_loop", None)
+            loop = run.closed_loop
+            J, J_ref = run.J_on_full, run.J_reference
             row.update(
-                status="ok", cpu_s=time.process_time() - c0, error=None,
-                exploration_time_s=float(run.learner.exploration_time_), observe_s=run.timings["observe_s"],
-                learn_s=run.timings["learn_s"], K_rel_gap=run.K_rel_gap, stable=run.stable,
+                status="ok", cpu_s=time.process_time() - c0 - run.timings.get("closed_loop_cpu_s", 0.0),
+                error=None, exploration_time_s=float(run.learner.exploration_time_),
+                observe_s=run.timings["observe_s"], learn_s=run.timings["learn_s"], K_rel_gap=run.K_rel_gap,
+                stable=run.stable, J_ratio=None if J is None or not J_ref else float(J / J_ref),
+                condition=float(run.learner.condition_),
                 rms_error_slow=obs.get("rms_error_cluster_averages", obs["rms_error_slow"]),
                 rms_error_signal=obs["rms_error_slow"], rms_error_signal_relative=obs["rms_error_slow_relative"],
                 closed_loop=None if loop is None else loop.to_dict(), diagnosis=None,

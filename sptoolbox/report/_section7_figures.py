@@ -259,7 +259,8 @@ def figure_network_observer_loop(run: Any, path: str | os.PathLike[str]) -> str:
     Parameters
     ----------
     run : OutputLearningRun
-        A network ``output-central`` run with ``closed_loop``.
+        A network ``output-central`` or ``output-full`` run with ``closed_loop``: the cluster averages of both
+        loops are drawn either way.
     path : str or path
 
     Returns
@@ -278,10 +279,12 @@ def figure_network_observer_loop(run: Any, path: str | os.PathLike[str]) -> str:
         c = colors[a % len(colors)]
         ax.plot(loop.t, y[:, a], color=c, lw=1.8, label=f"cluster {a + 1}")
         ax.plot(loop.t, y_sf[:, a], color=c, lw=1.1, ls=":")
-    ax.plot([], [], color="0.4", ls=":", label=r"$u = -M K T x$ (true averages)")
+    full = getattr(run, "learner_kind", "") == "output-full"
+    truth = r"$u = -K x$ (true state)" if full else r"$u = -M K T x$ (true averages)"
+    ax.plot([], [], color="0.4", ls=":", label=truth)
     verdict = "stable" if loop.stable else "NOT stable"
-    ax.set_title(f"Reduced output feedback in its own loop ({verdict}): J = {loop.J:.4g} vs "
-                 f"{loop.J_state_feedback:.4g}", fontsize="medium")
+    ax.set_title(f"{'Full-order' if full else 'Reduced'} output feedback in its own loop ({verdict}): "
+                 f"J = {loop.J:.4g} vs {loop.J_state_feedback:.4g}", fontsize="medium")
     ax.set_ylabel("cluster averages $y^\\alpha$")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize="x-small", ncol=2)

@@ -3,7 +3,7 @@
 On a network `--learner output` is the reduced design (cluster averages of one network observer's estimate),
 `output-full` the full-dimensional one (refused on SP plants); both report like the SP output learner: `observer`,
 `closed_loop` (the observer in the loop) and `timings.closed_loop_s`. The full design does not learn on network25
-today: exit 1 and one line.
+as the paper explores: exit 1 and one line that names the shaped exploration (`--within-cluster-gain`) it learns with.
 """
 
 from __future__ import annotations
@@ -77,6 +77,25 @@ def test_full_design_fails_with_one_line(capsys):
     assert code == 1 and out == ""
     assert err.startswith("error: learning from the observer's estimate failed") and len(err.splitlines()) == 1
     assert "P_0 is indefinite" in err and "Traceback" not in err
+    assert "--within-cluster-gain 20 --samples 16000" in err
+
+
+def test_within_cluster_gain_reaches_the_full_design(capsys, monkeypatch):
+    # The learned shaped design is pinned in tests/paper/test_table_2.py; here only that the flag is passed on.
+    import sptoolbox.experiment as experiment
+    from sptoolbox.errors import ConvergenceError
+
+    seen = {}
+
+    def fake_run(plant, learner, settings, observer_settings, **kwargs):
+        seen.update(learner=learner, n=settings.n_intervals, **kwargs)
+        raise ConvergenceError("stopped after the call")
+
+    monkeypatch.setattr(experiment, "run_network_output_learning", fake_run)
+    code, _, err = run(capsys, "learn", "network25", "--learner", "output-full", "--within-cluster-gain", "20",
+                       "--samples", "16000")
+    assert code == 1 and "stopped after the call" in err
+    assert seen == {"learner": "full", "n": 16000, "within_cluster_gain": 20.0}
 
 
 @pytest.mark.parametrize(("argv", "message"), [
@@ -84,6 +103,10 @@ def test_full_design_fails_with_one_line(capsys):
      "design of a clustered network; chow-kokotovic-output is not one"),
     (["network25", "--learner", "output-full", "--data", "x.csv"], "--data is not supported"),
     (["network25", "--learner", "slow"], "output and output-full"),
+    (["network25", "--learner", "output", "--within-cluster-gain", "20"],
+     "--within-cluster-gain shapes the exploration of --learner output-full"),
+    (["network25", "--learner", "output-full", "--within-cluster-gain", "0.5"],
+     "argument --within-cluster-gain: expected a finite number >= 1, got '0.5'"),
 ])
 def test_bad_input_exits_2(capsys, argv, message):
     code, out, err = run(capsys, "learn", *argv)

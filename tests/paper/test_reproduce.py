@@ -82,7 +82,7 @@ def test_table_2_rows_without_and_with_paper_table_2():
     assert rows["CPU time, reduced output feedback"].ours == "0.5 s"
     assert rows["CPU time, reduced output feedback"].difference == "-"
     assert rows["learning time, full output feedback"].paper == "20 s"
-    assert rows["status, full output feedback"].ours.startswith("learns: K 0.01")
+    assert rows["status, full output feedback"].ours.startswith("learns: K 1 % from the reference")
 
 
 def test_a_failed_design_is_a_row_of_its_own_never_a_bare_time():
