@@ -791,6 +791,8 @@ def _table_2():
             "shaped_rms_rel": pct(sh["rms_error_signal_relative"], 0),
             "shaped_loop": "stable" if loop["stable"] else "NOT stable",
             "shaped_loop_J_gap": pct(loop["J_rel_gap"], 1),
+            "shaped_trustworthy": "yes" if sh["trustworthy"] else "no",
+            "shaped_jackknife_blocks": str(sh["uncertainty"]["n_blocks"]),
         })
     loop = r["closed_loop"]
     out.update({"reduced_loop": "stable" if loop["stable"] else "NOT stable",

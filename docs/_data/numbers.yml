@@ -530,11 +530,32 @@ table_1_cpu:
   ratio: 6x
   reduced: 0.36 s
 table_2:
+  full_P0_min_est: '-18.8'
+  full_P0_min_true: '0.094'
+  full_condition: '2.8e+05'
   full_rms: '0.138'
   full_rms_rel: 2 %
+  full_status: failed
+  full_tolerance_factor: '256'
+  full_tolerated_rel: 0.008 %
+  full_true_state_K_rel: '9.7e-05'
   reduced_K_rel: 0.77 %
+  reduced_loop: stable
+  reduced_loop_J_gap: 3.4 %
+  reduced_loop_rms_gap: '0.055'
   reduced_rms: '0.042'
   reduced_rms_rel: 1.4 %
+  shaped_J_ratio: '1.021'
+  shaped_K_rel: 49 %
+  shaped_condition: '4.2e+02'
+  shaped_exploration: 160 s
+  shaped_gain: '20'
+  shaped_intervals: 16,000
+  shaped_loop: stable
+  shaped_loop_J_gap: 3.6 %
+  shaped_rms_rel: 15 %
+  shaped_status: ok
 table_2_cpu:
-  full: 3.2 s
-  reduced: 1.5 s
+  full: 3.0 s
+  reduced: 1.9 s
+  shaped: 39. s

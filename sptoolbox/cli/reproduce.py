@@ -19,7 +19,7 @@ def register(sub: Any) -> None:
     """Add ``reproduce`` to the subparsers of the ``sptoolbox`` parser."""
     p = sub.add_parser(
         "reproduce", help="rerun the paper's Section 7 and write a report (Markdown + HTML) with its figures",
-        description="Rerun Section 7 (7.1, Table 1, 7.2, and Table 2 when available) through sptoolbox.paper and "
+        description="Rerun Section 7 (7.1, Table 1, 7.2, 7.3 and Table 2) through sptoolbox.paper and "
         "write report.md, report.html and figures/ into DIR, with a 'paper vs sptoolbox' table for every "
         "published number. An existing report is replaced only with --force.",
     )
@@ -27,7 +27,8 @@ def register(sub: Any) -> None:
                    help=f"report directory (default ./{DEFAULT_OUT}); must not exist, be empty, or hold a report")
     p.add_argument("--force", action="store_true", help="replace an existing report in DIR")
     p.add_argument("--quick", action="store_true",
-                   help="less data and no full-state 25-agent design (seconds instead of about a minute)")
+                   help="less data, no full-state 25-agent design and no shaped full output-feedback design "
+                   "(about half a minute of computation instead of about a minute and a half)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of every exploration design (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object (files, every row) instead of text")
     p.set_defaults(func=_cmd_reproduce)
@@ -49,7 +50,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
           + (" (quick mode)" if args.quick else ""))
     for name in ("report.md", "report.html"):
         print(f"  {summary['out']}/{name}")
-    print(f"  {summary['out']}/figures/ ({sum(f.startswith('figures') for f in summary['files'])} figures)")
+    from ..paper._report_figures import LEGACY_FIG5
+
+    figures = [f for f in summary["files"] if f.startswith("figures") and not f.endswith(LEGACY_FIG5)]
+    print(f"  {summary['out']}/figures/ ({len(figures)} figures; also the deprecated {LEGACY_FIG5}, Figs. 5 and 7 "
+          "in one file, for this release)")
     for key, why in summary["skipped"].items():
         print(f"  not run: {key}: {why}")
     return EXIT_OK

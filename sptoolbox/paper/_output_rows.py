@@ -78,7 +78,13 @@ def _status_text(row: dict[str, Any] | None) -> str:
     ratio, gap = row.get("J_ratio"), row.get("K_rel_gap")
     cost = "" if ratio is None else f", cost {ratio:.3f} x the reference's"
     k = "K" if gap is None else f"K {100 * gap:.2g} %"
-    return f"learns: {k} from the reference{cost}, {stable}"
+    text = f"learns: {k} from the reference{cost}, {stable}"
+    unc = row.get("uncertainty") or {}
+    if row.get("trustworthy") is False:
+        text += (f"; FRAGILE: refitted without one of its {unc.get('n_blocks')} blocks of data, it fails"
+                 if unc.get("failed") else
+                 f"; uncertain: jackknife spread {100 * float(unc.get('K_rel', 0)):.2g} % of K")
+    return text
 
 
 def _diagnosis_text(row: dict[str, Any]) -> str:

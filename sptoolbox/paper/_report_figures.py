@@ -24,6 +24,11 @@ def _dense(M: Any) -> np.ndarray:
     return np.asarray(M.toarray() if hasattr(M, "toarray") else M, dtype=float)
 
 
+#: Figs. 5 and 7 in one file, as earlier releases wrote them; written beside the report's figures for one more
+#: release (CHANGELOG), not shown in it.
+LEGACY_FIG5 = "fig5_decentralized.png"
+
+
 def draw_figures(result: Any, folder: Path) -> list[Figure]:
     """Draw the report's figures into ``folder``.
 
@@ -95,6 +100,9 @@ def draw_figures(result: Any, folder: Path) -> list[Figure]:
         + (", and with a different Q^alpha per cluster." if len(panels) == 2 else
            " (the varying-Q panel is not run in --quick)."),
         lambda p: pf.figure_network_response(panels, p, labels=labels))
+    # Deprecated: the one file of Figs. 5 and 7 of earlier releases, still written (not shown) for one release.
+    pf.figure_network_response([runs["7.2_decoupled"], *panels], folder / LEGACY_FIG5,
+                               labels=["decoupled clusters, Q$^\\alpha$ = 10", *labels])
     if "table_1_full" in runs:
         add("Table 1", "fig8_full_state.png",
             "Fig. 8: the learned full-state gain (950 unknowns) on network25: agents under u = -K x (dashed: the "
@@ -208,6 +216,10 @@ def _table_2_figures(result: Any, add: Callable[..., None], missing: Callable[[s
                 lambda p: sf.figure_network_observer_loop(shaped, p))
     elif shaped is not None:
         missing("Table 2", "the shaped full design's figures", "its learning failed")
+    else:
+        row = (result.numbers.get("table_2") or {}).get("full_shaped") or {}
+        if row.get("status") == "not run":
+            missing("Table 2", "the shaped full design's figures", row.get("error") or "not run")
     red = runs.get("table_2_reduced")
     if red is None or isinstance(red, dict):
         missing("Table 2", "Fig. 14 (the reduced design)", "its learning failed" if red is not None else "not run")

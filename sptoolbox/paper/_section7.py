@@ -299,7 +299,9 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         (the learned gain's cost on the plant over the reference gain's), ``condition`` (of the learner's data
         matrix), ``rms_error_slow`` (of the cluster averages), ``rms_error_signal`` and
         ``rms_error_signal_relative`` (of the signal the design learns from: the averages, or the whole state),
-        ``closed_loop`` (the learned gain with the observer online, ``ObserverLoop.to_dict()``), ``error``,
+        ``closed_loop`` (the learned gain with the observer online, ``ObserverLoop.to_dict()``), ``uncertainty``
+        (the learned gain's block jackknife, ``GainUncertainty.to_dict()``) and ``trustworthy`` (no refit of it
+        failed and its spread is small), ``error``,
         ``diagnosis`` (failed designs); the published numbers under ``paper``. With ``return_runs`` a pair
         ``(numbers, runs)``.
     """
@@ -324,7 +326,8 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
                                "within_cluster_gain": gain}
         empty = dict(exploration_time_s=None, observe_s=None, learn_s=None, K_rel_gap=None, stable=None,
                      J_ratio=None, condition=None, rms_error_slow=None, rms_error_signal=None,
-                     rms_error_signal_relative=None, closed_loop=None, diagnosis=None)
+                     rms_error_signal_relative=None, closed_loop=None, diagnosis=None, uncertainty=None,
+                     trustworthy=None)
         if quick and name == "full_shaped":
             row.update(status="not run", cpu_s=None, error="--quick skips the shaped full design (about a minute)",
                        **empty)
@@ -356,6 +359,8 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
                 rms_error_slow=obs.get("rms_error_cluster_averages", obs["rms_error_slow"]),
                 rms_error_signal=obs["rms_error_slow"], rms_error_signal_relative=obs["rms_error_slow_relative"],
                 closed_loop=None if loop is None else loop.to_dict(), diagnosis=None,
+                uncertainty=None if run.uncertainty is None else run.uncertainty.to_dict(),
+                trustworthy=None if run.uncertainty is None else bool(run.uncertainty.trustworthy),
             )
             runs[name] = run
         out[name] = row

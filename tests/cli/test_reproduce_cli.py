@@ -21,7 +21,7 @@ from sptoolbox.cli import main
 FIGURES = ["fig2_convergence.png", "fig3_slow_state.png", "fig4_network_q.png", "fig5_decoupled.png",
            "fig6_cluster_convergence.png", "fig7_decentralized.png", "fig9_output_convergence.png",
            "fig10_slow_estimates.png", "fig11_fast_estimates.png", "fig12_observer_loop.png",
-           "fig13_network_full.png", "fig14_network_reduced.png"]
+           "fig13_network_full.png", "fig14_network_reduced.png", "fig14b_network_loop.png"]
 # docs/theory/index.md#paper-numbers: every headline number of the paper, as the report prints it.
 PUBLISHED = ["[3.8, 1.38]", "7.72", "[3.1623, 1.9962]", "7.295", "[-3.14, -3.18, -3.17, -3.15, -3.16]",
              "[0, -0.128, -0.195, -0.196, -0.2638]", "18.75 s", "0.75 s", "72.19 s", "1.34 s",
@@ -67,6 +67,8 @@ def test_report_files(report):
         path = out / name
         assert path.is_file() and path.stat().st_size > 500, name
     assert (out / "figures" / FIGURES[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The file name of earlier releases (Figs. 5 and 7 in one) is still written for one release
+    assert "figures/fig5_decentralized.png" in summary["files"]
     # nothing temporary left beside the report
     assert [p.name for p in out.parent.iterdir()] == ["report"]
 
@@ -114,6 +116,12 @@ def test_every_design_has_a_status_and_a_failed_one_is_marked(report):
         assert "with the true state instead of the estimate the design learns" in full["why"]
     loop = rows[("7.3", "closed loop with the observer in it (Fig. 12)")]
     assert loop["ours"].startswith("stable")
+    # --quick skips the shaped full design and says so, in the table and where its figures would stand
+    shaped = rows[("Table 2", "status, full output feedback, shaped exploration")]
+    assert shaped["ours"].startswith("not run (--quick skips the shaped full design")
+    assert rows[("Table 2", "CPU time, full output feedback, shaped exploration")]["ours"] == "not run"
+    assert "the shaped full design's figures: not drawn, --quick skips" in (out / "report.md").read_text()
+    assert rows[("Table 2", "reduced design with the observer in the loop")]["ours"].startswith("stable")
 
 
 def test_html_shows_every_figure_and_table(report):
@@ -126,6 +134,7 @@ def test_html_shows_every_figure_and_table(report):
     # Fig. 8 is not drawn in --quick, and the report says so where it would stand
     assert "Fig. 8 (the full-state 25-agent gain): not drawn" in page
     assert "<script" not in page
+    assert "fig5_decentralized.png" not in page  # the deprecated file is written, not shown
 
 
 def test_refuses_to_overwrite_a_report_without_force(report, capsys):

@@ -83,6 +83,12 @@ def test_table_2_rows_without_and_with_paper_table_2():
     assert rows["CPU time, reduced output feedback"].difference == "-"
     assert rows["learning time, full output feedback"].paper == "20 s"
     assert rows["status, full output feedback"].ours.startswith("learns: K 1 % from the reference")
+    # A gain its own data do not support (a jackknife refit failed) is marked in its status
+    t2["full"].update(trustworthy=False, uncertainty={"failed": ["block 5: P_0 is indefinite"], "n_blocks": 10})
+    rows = {r.quantity: r for r in _table_2_rows(_fake_result(table_2=t2))}
+    status = rows["status, full output feedback"].ours
+    assert "FRAGILE: refitted without one of its 10 blocks of data, it fails" in status
+    assert "FRAGILE" not in rows["status, reduced output feedback"].ours
 
 
 def test_a_failed_design_is_a_row_of_its_own_never_a_bare_time():
