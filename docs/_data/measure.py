@@ -27,6 +27,7 @@ import platform
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -749,7 +750,7 @@ def _output_tuning():
 
 @functools.cache
 def _table_2_result():
-    """One paper.table_2() for both of its groups (about two minutes: the shaped full design observes 160 s)."""
+    """One paper.table_2() for both of its groups (about two minutes: the shaped full design observes 240 s)."""
     from sptoolbox import paper
 
     return paper.table_2()
@@ -820,6 +821,32 @@ def _table_1_cpu():
     t = paper.table_1()
     f, r = t["full"]["cpu_s"], t["reduced"]["cpu_s"]
     return {"full": f"{f:#.2g} s", "reduced": f"{r:#.2g} s", "ratio": f"{f / r:.0f}x"}
+
+
+@group("table_2_seeds")
+def _table_2_seeds():
+    """How often Table 2's shaped full design learns: seeds 0-4 with table_2's gain and record (about 4 minutes)."""
+    from sptoolbox.errors import SptoolboxError
+    from sptoolbox.experiment import LearningSettings, run_network_output_learning
+    from sptoolbox.experiment._output import SHAPED_FULL_GAIN, SHAPED_FULL_INTERVALS
+    from sptoolbox.models import load_model
+
+    plant = load_model("network25")
+    learned, failed, stable_loops = [], [], 0
+    for seed in range(5):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # (a jackknife warning is the table's business, not this count's)
+                run = run_network_output_learning(plant, "full", LearningSettings(n_intervals=SHAPED_FULL_INTERVALS,
+                                                                                  seed=seed),
+                                                  within_cluster_gain=SHAPED_FULL_GAIN)
+        except SptoolboxError:
+            failed.append(seed)
+            continue
+        learned.append(seed)
+        stable_loops += bool(run.stable and run.closed_loop is not None and run.closed_loop.stable)
+    return {"learned": f"{len(learned)} of 5", "learned_seeds": ", ".join(map(str, learned)) or "none",
+            "failed_seeds": ", ".join(map(str, failed)) or "none", "stable_loops": f"{stable_loops} of {len(learned)}"}
 
 
 @group("table_2_cpu", machine=True)

@@ -88,7 +88,7 @@ def register(sub: Any) -> None:
     p.add_argument("--within-cluster-gain", type=_gain, default=None, metavar="G",
                    help="--learner output-full only: explore G times more strongly in the within-cluster "
                    "directions of the agent inputs than in the cluster-wide ones (G >= 1; default 1, unshaped). "
-                   "network25's full design learns with G = 20 and --samples 16000 and fails unshaped "
+                   "network25's full design learns with G = 20 and --samples 24000 and fails unshaped "
                    "(docs/output.md)")
     _add_experiment_args(p)
     p.add_argument("--discard", type=_nonneg_float, default=None, metavar="S",

@@ -48,6 +48,12 @@ __all__ = [
 
 NetworkOutputLearner = Literal["central", "full"]
 
+#: The shaped exploration with which the full-order design learns on ``network25`` (``paper.table_2``'s
+#: ``full_shaped``): measured on seeds 0-4, gain 20 learns on four with 24,000 intervals and on three with 16,000;
+#: gains 10, 15, 30 and 50 fail more often (docs/output.md, "Networks and Table 2").
+SHAPED_FULL_GAIN = 20.0
+SHAPED_FULL_INTERVALS = 24000
+
 
 def sp_observer_prior(system: Any, settings: ObserverSettings | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """``(A_hat, B_hat)`` for a singularly perturbed plant in original time, as :class:`ObserverSettings` says.
@@ -317,7 +323,8 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
         if gain is not None and learner != "full":
             raise ModelError("within_cluster_gain shapes the agent inputs of the full-order design (output-full); "
                              f"the {learner} design explores the cluster inputs, which have no within-cluster part")
-        shaping = None if gain is None or float(gain) == 1.0 else within_cluster_shaping(net, gain)
+        W = None if gain is None else within_cluster_shaping(net, gain)  # (validates the gain)
+        shaping = None if W is None or float(gain) == 1.0 else W
         parts = {"observer": observer, "A": A, "B": Bin, "C": C, "system": LTISystem(A, Bin), "T": T_map,
                  "fast_map": None if learner == "full" else net.G.toarray(), "Q": Q, "R": R, "K0": K0_learn,
                  "average": net.T, "prior": prior, "shaping": shaping,
@@ -370,11 +377,19 @@ def _fit(plant: Any, setup: Setup, traj: Trajectory, settings: LearningSettings,
     try:
         predicted = _fit_with_prediction(est, traj, E, p["average"])
     except ConvergenceError as exc:
-        if p["fast_map"] is None and p.get("shaping") is None and "is indefinite" in str(exc):
+        if p["fast_map"] is None and hasattr(plant, "network"):
             # The full design of a clustered network: the measured way out (docs/output.md, Networks and Table 2).
-            exc.args = (str(exc).splitlines()[0] + "; the full design of a clustered network needs its exploration "
-                        "shaped toward the within-cluster directions: within_cluster_gain=20 with n_intervals=16000 "
-                        "(CLI: --within-cluster-gain 20 --samples 16000), or use the reduced design",)
+            first = str(exc).splitlines()[0]
+            g, n = f"{SHAPED_FULL_GAIN:g}", SHAPED_FULL_INTERVALS
+            if p.get("shaping") is None:
+                exc.args = (f"{first}; the full design of a clustered network needs its exploration shaped toward "
+                            f"the within-cluster directions (on network25 within_cluster_gain={g} with "
+                            f"n_intervals={n} learns; CLI: --within-cluster-gain {g} --samples {n}), or use the "
+                            "reduced design (--learner output)",)
+            else:
+                exc.args = (f"{first}; even shaped, the full design is at the edge of what its data carry: lengthen "
+                            "the record (n_intervals, --samples), try another seed, or use the reduced design "
+                            "(--learner output)",)
         raise
     summary = _observer_summary(est, setup.K0, predicted, p["prior"])
     if p["fast_map"] is None and hasattr(plant, "network"):

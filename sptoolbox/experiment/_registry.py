@@ -431,7 +431,8 @@ def run_network_output_learning(
     within_cluster_gain : float, optional
         ``full`` only: explore ``within_cluster_gain`` times more strongly in the within-cluster directions of the
         agent inputs than in the cluster-wide ones (:func:`within_cluster_shaping`; ``>= 1``). On ``network25``
-        the full design learns with 20 and 16,000 intervals and fails unshaped (docs/output.md).
+        the full design learns with 20 and 24,000 intervals (on four seeds of five) and fails unshaped
+        (docs/output.md).
 
     Returns
     -------

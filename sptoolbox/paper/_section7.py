@@ -243,15 +243,10 @@ def section_7_3(
     return (out, {"output": run}) if return_runs else out
 
 
-#: Table 2's full-order design with shaped exploration: the within-cluster gain and the record that make it learn
-#: (measured: 20 learns on seeds 0-2 at 16,000 intervals; 10 and 50 fail, as does 20 at 8,000).
-SHAPED_FULL_GAIN = 20.0
-SHAPED_FULL_INTERVALS = 16000
-
 
 def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int | None = None,
             observer_settings: Any = None, return_runs: bool = False, quick: bool = False,
-            within_cluster_gain: float = SHAPED_FULL_GAIN, n_intervals_shaped: int = SHAPED_FULL_INTERVALS,
+            within_cluster_gain: float | None = None, n_intervals_shaped: int | None = None,
             ) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]]:
     """Table 2 on ``network25``: full-dimensional vs reduced observer-based (output-feedback) designs.
 
@@ -285,10 +280,12 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         design that learned, or for a failed one a dict with its ``trajectory``, fitted ``observer``,
         ``discard`` and ``error``.
     quick : bool, default False
-        Skip ``full_shaped`` (about a minute: 160 s of exploration observed); its row then has
+        Skip ``full_shaped`` (about a minute: 240 s of exploration observed); its row then has
         ``status = "not run"``.
-    within_cluster_gain : float, default 20
-    n_intervals_shaped : int, default 16000
+    within_cluster_gain : float, optional
+        Of ``full_shaped``; default :data:`sptoolbox.experiment._output.SHAPED_FULL_GAIN` (20).
+    n_intervals_shaped : int, optional
+        Of ``full_shaped``; default :data:`sptoolbox.experiment._output.SHAPED_FULL_INTERVALS` (24,000).
 
     Returns
     -------
@@ -307,6 +304,7 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     """
     from ..errors import SptoolboxError
     from ..experiment import LearningSettings, n_unknowns, run_network_output_learning
+    from ..experiment._output import SHAPED_FULL_GAIN, SHAPED_FULL_INTERVALS
     from ..models import load_model
 
     plant = load_model("network25")
@@ -317,7 +315,8 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     rs = net.n_clusters * net.state_dim
     sizes = {"full": (net.n_states, net.n_inputs), "reduced": (rs, rs)}
     designs = (("full", "full", n_intervals, 1.0),
-               ("full_shaped", "full", n_intervals_shaped, float(within_cluster_gain)),
+               ("full_shaped", "full", n_intervals_shaped or SHAPED_FULL_INTERVALS,
+                float(within_cluster_gain or SHAPED_FULL_GAIN)),
                ("reduced", "central", n_intervals_reduced or n_intervals, 1.0))
     for name, learner, n_int, gain in designs:
         dim, m = sizes[learner if learner == "full" else "reduced"]

@@ -77,7 +77,7 @@ def test_full_design_fails_with_one_line(capsys):
     assert code == 1 and out == ""
     assert err.startswith("error: learning from the observer's estimate failed") and len(err.splitlines()) == 1
     assert "P_0 is indefinite" in err and "Traceback" not in err
-    assert "--within-cluster-gain 20 --samples 16000" in err
+    assert "--within-cluster-gain 20 --samples 24000" in err
 
 
 def test_within_cluster_gain_reaches_the_full_design(capsys, monkeypatch):

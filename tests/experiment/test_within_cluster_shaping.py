@@ -1,7 +1,7 @@
 """Shaped exploration of the full-order network design (``within_cluster_gain``): the shaping matrix, the exact
 record it gives, and the refusals.
 
-The learned design itself (network25, gain 20, 16,000 intervals: learns, loop stable) is pinned in
+The learned design itself (network25, gain 20, 24,000 intervals: learns, loop stable) is pinned in
 tests/paper/test_table_2.py, which runs it once.
 """
 
@@ -43,6 +43,11 @@ def test_shaping_keeps_cluster_moves_and_scales_within_cluster_ones(plant):
 def test_a_gain_below_one_or_not_a_number_is_refused(plant, gain):
     with pytest.raises(ModelError, match="within_cluster_gain must be a"):
         within_cluster_shaping(plant.network, gain)
+
+
+def test_a_bad_gain_is_refused_before_anything_is_simulated(plant):
+    with pytest.raises(ModelError, match="within_cluster_gain must be a number >= 1; got 'abc'"):
+        run_network_output_learning(plant, "full", LearningSettings(n_intervals=100), within_cluster_gain="abc")
 
 
 def test_the_reduced_design_refuses_a_shaping(plant):

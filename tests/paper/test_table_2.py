@@ -42,7 +42,7 @@ def test_the_shaped_full_design_learns_a_near_optimal_gain(table):
     shaped = out["full_shaped"]
     # Far from the LQR gain (measured 49 %) but close in cost: the within-cluster part of K matters little
     assert shaped["J_ratio"] < 1.05
-    assert shaped["n_intervals"] == 16000 and shaped["exploration_time_s"] == pytest.approx(160.0)
+    assert shaped["n_intervals"] == 24000 and shaped["exploration_time_s"] == pytest.approx(240.0)
     # Whether its own data support it is reported, not assumed (the report marks it FRAGILE when not)
     assert isinstance(shaped["trustworthy"], bool) and shaped["uncertainty"]["n_blocks"] > 1
     # What the shaping buys: a better conditioned data matrix than the unshaped record's, even on the true state
