@@ -794,6 +794,8 @@ def _table_2():
             "shaped_loop_J_gap": pct(loop["J_rel_gap"], 1),
             "shaped_trustworthy": "yes" if sh["trustworthy"] else "no",
             "shaped_jackknife_blocks": str(sh["uncertainty"]["n_blocks"]),
+            "shaped_jackknife_K_rel": ("a refit failed" if sh["uncertainty"]["failed"] else
+                                       pct(sh["uncertainty"]["K_rel"], 0)),
         })
     loop = r["closed_loop"]
     out.update({"reduced_loop": "stable" if loop["stable"] else "NOT stable",
@@ -854,8 +856,8 @@ def _table_2_cpu():
     """paper.table_2(): CPU seconds (simulate + observe + learn, one run) of the two output-feedback designs."""
     t = _table_2_result()
     shaped = t["full_shaped"]["cpu_s"]
-    return {"full": f"{t['full']['cpu_s']:#.2g} s", "reduced": f"{t['reduced']['cpu_s']:#.2g} s",
-            "shaped": "-" if shaped is None else f"{shaped:#.2g} s"}
+    return {"full": f"{t['full']['cpu_s']:.2g} s", "reduced": f"{t['reduced']['cpu_s']:.2g} s",
+            "shaped": "-" if shaped is None else f"{shaped:.2g} s"}
 
 
 @group("network25")

@@ -545,17 +545,25 @@ table_2:
   reduced_loop_rms_gap: '0.055'
   reduced_rms: '0.042'
   reduced_rms_rel: 1.4 %
-  shaped_J_ratio: '1.021'
-  shaped_K_rel: 49 %
-  shaped_condition: '4.2e+02'
-  shaped_exploration: 160 s
+  shaped_J_ratio: '1.017'
+  shaped_K_rel: 45 %
+  shaped_condition: '3.8e+02'
+  shaped_exploration: 240 s
   shaped_gain: '20'
-  shaped_intervals: 16,000
+  shaped_intervals: 24,000
+  shaped_jackknife_K_rel: 42 %
+  shaped_jackknife_blocks: '8'
   shaped_loop: stable
-  shaped_loop_J_gap: 3.6 %
+  shaped_loop_J_gap: 3.5 %
   shaped_rms_rel: 15 %
   shaped_status: ok
+  shaped_trustworthy: 'no'
 table_2_cpu:
-  full: 3.0 s
-  reduced: 1.9 s
-  shaped: 39. s
+  full: 3.6 s
+  reduced: 1.6 s
+  shaped: 80. s
+table_2_seeds:
+  failed_seeds: '4'
+  learned: 4 of 5
+  learned_seeds: 0, 1, 2, 3
+  stable_loops: 4 of 4

@@ -13,6 +13,7 @@ from ._common import (
     EPS_HELP,
     EXIT_OK,
     SYSTEM_HELP,
+    _at_least_one_float,
     _band,
     _fmt,
     _nonneg_float,
@@ -29,19 +30,6 @@ from ._common import (
 __all__ = ["DEMO_FIGURE", "register"]
 
 DEMO_FIGURE = "sptoolbox-demo-convergence.png"  # the demo's figure when --figure is not given
-
-
-def _gain(text: str) -> float:
-    """argparse type of ``--within-cluster-gain``: a finite number of at least 1."""
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 1):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 1, got {text!r}")
-    return value
 
 
 def _add_experiment_args(p: argparse.ArgumentParser) -> None:
@@ -85,7 +73,7 @@ def register(sub: Any) -> None:
                    help="observer prior for --learner output / output-full (docs/output.md): informed (default; SP "
                    "plants: B and the fast rows of A known; networks: B known) or paper (SP plants: A_hat 20 %% off "
                    "in every block; both: B unknown)")
-    p.add_argument("--within-cluster-gain", type=_gain, default=None, metavar="G",
+    p.add_argument("--within-cluster-gain", type=_at_least_one_float, default=None, metavar="G",
                    help="--learner output-full only: explore G times more strongly in the within-cluster "
                    "directions of the agent inputs than in the cluster-wide ones (G >= 1; default 1, unshaped). "
                    "network25's full design learns with G = 20 and --samples 24000 and fails unshaped "
@@ -310,19 +298,27 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         elif "structured" in ref and ref["structured"]["K_rel"] is not None:
             rows.append(("gap to best block-diagonal gain", f"{ref['structured']['K_rel']:.3g} "
                          "(CasADi + IPOPT, full network cost)"))
+    full_order = data.get("learner") == "output-full"  # (learns from the whole estimate: no slow / fast split)
     if "observer" in data:
         o = data["observer"]
-        rows.append(("observer", f"slow / fast RMS error {_fmt(o['rms_error_slow'])} / {_fmt(o['rms_error_fast'])} "
-                     f"(learning window), first {o['transient_discarded_s']:.3g} s dropped, {o['hidden_units']} "
-                     f"hidden units; prior {o['prior'].split(':')[0]}"))
+        errors = (f"RMS error {_fmt(o['rms_error_slow'])} (whole state; cluster averages "
+                  f"{_fmt(o.get('rms_error_cluster_averages', '-'))})" if full_order else
+                  f"slow / fast RMS error {_fmt(o['rms_error_slow'])} / {_fmt(o['rms_error_fast'])}")
+        rows.append(("observer", f"{errors} (learning window), first {o['transient_discarded_s']:.3g} s dropped, "
+                     f"{o['hidden_units']} hidden units; prior {o['prior'].split(':')[0]}"))
+    shaped = (data.get("exploration") or {}).get("within_cluster_gain")
+    if shaped is not None:
+        rows.append(("exploration shaping", f"within-cluster directions x {shaped:g} (--within-cluster-gain)"))
     if "closed_loop" in data:
         c = data["closed_loop"]
         verdict = "stable" if c["stable"] else "NOT stable" + (f" ({c['failure']})" if c["failure"] else "")
         gap = "" if c["J_rel_gap"] == "inf" else f" ({100 * c['J_rel_gap']:+.2g} %)"
         start = "x0" if c["x0_source"] == "design" else f"x0 = {c['x0_source']}"
-        rows.append(("observer in the loop", f"u = -K T x_hat over {c['horizon']:g} s from {start}: {verdict} "
-                     f"(simulated decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with u = -K T x{gap}, "
-                     f"slow-state RMS gap {_fmt(c['rms_gap'])}"))
+        law, truth, what = ("u = -K x_hat", "u = -K x", "state") if full_order else ("u = -K T x_hat", "u = -K T x",
+                                                                                   "slow-state")
+        rows.append(("observer in the loop", f"{law} over {c['horizon']:g} s from {start}: {verdict} "
+                     f"(simulated decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with {truth}{gap}, "
+                     f"{what} RMS gap {_fmt(c['rms_gap'])}"))
     t = data["timings"]
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"
                  + (f" (observer {t['observe_s']:.3f} s)" if "observe_s" in t else "")))

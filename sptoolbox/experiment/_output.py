@@ -226,7 +226,8 @@ def within_cluster_shaping(network: Any, gain: float) -> np.ndarray:
 
     Parameters
     ----------
-    network : ClusteredNetwork
+    network : ClusteredNetwork or NetworkPlant
+        A network, or a network plant (its ``network``).
     gain : float
         ``>= 1``; 1 gives ``W = I`` (no shaping).
 
@@ -238,14 +239,20 @@ def within_cluster_shaping(network: Any, gain: float) -> np.ndarray:
     Raises
     ------
     ModelError
-        ``gain`` is not a finite number of at least 1.
+        ``gain`` is not a finite number of at least 1, or ``network`` is not a clustered network.
     """
     try:
+        if isinstance(gain, bool):
+            raise TypeError
         g = float(gain)
     except (TypeError, ValueError):
         raise ModelError(f"within_cluster_gain must be a number >= 1; got {gain!r}") from None
     if not (np.isfinite(g) and g >= 1.0):
         raise ModelError(f"within_cluster_gain must be a finite number >= 1; got {gain!r}")
+    network = getattr(network, "network", network)
+    if not hasattr(network, "M"):
+        raise ModelError(f"within_cluster_shaping needs a clustered network (or its plant); got "
+                         f"{type(network).__name__}")
     M = np.asarray(network.M, dtype=float)
     P = M @ np.linalg.pinv(M)
     return P + g * (np.eye(M.shape[0]) - P)
@@ -293,7 +300,8 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
         from ..models import LTISystem
 
         observer_settings = _observer_settings(options)
-        intra_error, inter_error = options.get("intra_error", 0.2), options.get("inter_error", 0.5)
+        intra_error = _coupling_error("intra_error", options.get("intra_error", 0.2))
+        inter_error = _coupling_error("inter_error", options.get("inter_error", 0.5))
         net, d = plant.network, plant.design
         A, B = net.full().A, net.full().B
         C = options.get("C")
@@ -334,6 +342,20 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
                      default_discard=boundary_layer(fast_decay_rate, design.slowest_rate), parts=parts)
 
     return prepare
+
+
+def _coupling_error(name: str, value: Any) -> float:
+    """A prior's relative coupling error: a finite number above -1 (a weight scaled by ``1 + error > 0``)."""
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a number > -1 (a relative error of the prior's couplings); got "
+                         f"{value!r}") from None
+    if not (np.isfinite(v) and v > -1.0):
+        raise ModelError(f"{name} must be a finite number > -1 (1 + {name} scales the couplings); got {value!r}")
+    return v
 
 
 def _band_network(learner: NetworkOutputLearner) -> Any:
@@ -383,13 +405,13 @@ def _fit(plant: Any, setup: Setup, traj: Trajectory, settings: LearningSettings,
             g, n = f"{SHAPED_FULL_GAIN:g}", SHAPED_FULL_INTERVALS
             if p.get("shaping") is None:
                 exc.args = (f"{first}; the full design of a clustered network needs its exploration shaped toward "
-                            f"the within-cluster directions (on network25 within_cluster_gain={g} with "
-                            f"n_intervals={n} learns; CLI: --within-cluster-gain {g} --samples {n}), or use the "
-                            "reduced design (--learner output)",)
+                            f"the within-cluster directions (tuned on network25: within_cluster_gain={g} with "
+                            f"n_intervals={n}, CLI --within-cluster-gain {g} --samples {n}; another network may "
+                            "need other values), or use the reduced design (--learner output)",)
             else:
                 exc.args = (f"{first}; even shaped, the full design is at the edge of what its data carry: lengthen "
-                            "the record (n_intervals, --samples), try another seed, or use the reduced design "
-                            "(--learner output)",)
+                            "the record (n_intervals, --samples), try another gain (within_cluster_gain) or seed, "
+                            "or use the reduced design (--learner output)",)
         raise
     summary = _observer_summary(est, setup.K0, predicted, p["prior"])
     if p["fast_map"] is None and hasattr(plant, "network"):

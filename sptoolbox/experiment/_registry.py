@@ -442,6 +442,9 @@ def run_network_output_learning(
     """
     if learner not in ("central", "full"):
         raise ModelError(f"learner must be 'central' or 'full' for network output feedback; found {learner!r}")
+    if not hasattr(plant, "network"):
+        raise ModelError("run_network_output_learning needs a clustered network plant (load_model of a "
+                         f"clustered_network file); got {type(plant).__name__} (an SP plant: run_output_learning)")
     shaping = {} if within_cluster_gain is None else {"within_cluster_gain": within_cluster_gain}
     run = run_experiment(plant, f"output-{learner}", settings, observer_settings=observer_settings, C=C,
                          intra_error=intra_error, inter_error=inter_error, closed_loop=closed_loop, **shaping)

@@ -138,9 +138,12 @@ def _table_2_rows(result: Any) -> list[Row]:
                          ("cpu_s", "CPU time")):
         pub_metric = "exploration_s" if metric == "exploration_time_s" else metric
         for key, label, paper_key in designs:
+            if key == "full_shaped" and metric == "min_learning_time_s":
+                continue  # (the unshaped full design's count: the same number)
             row = t2.get(key) or {}
             ours = row.get(metric)
-            pub = _get(published, pub_metric, paper_key)
+            # The paper has no shaped design: its full design's numbers are named in the why, not compared.
+            pub = None if key == "full_shaped" else _get(published, pub_metric, paper_key)
             failed = row.get("status") == "failed"
             if ours is None:
                 text = {"failed": "none (learning failed)", "not run": "not run"}.get(row.get("status"), "-")
@@ -156,6 +159,9 @@ def _table_2_rows(result: Any) -> list[Row]:
             else:
                 why = ("Simulate, observe, learn" + (" and fail" if failed else "") + "; one run, process CPU time, "
                        "the observer-in-the-loop run left out. Different machines and languages: compare ratios.")
+            if key == "full_shaped":
+                why += (" Not in the paper (its full design: "
+                        f"{_fmt(_get(published, pub_metric, 'full'))} s).")
             rows.append(Row("Table 2", f"{name}, {label}", "-" if pub is None else f"{_fmt(pub)} s", text,
                             "-" if metric == "cpu_s" or ours is None or (failed and metric != "min_learning_time_s")
                             else _rel(ours, pub), why))
@@ -167,8 +173,11 @@ def _table_2_rows(result: Any) -> list[Row]:
         truth = "the true cluster averages" if key == "reduced" else "the true state"
         rows.append(Row("Table 2", f"{label.replace('output feedback', 'design')} with the observer in the loop",
                         "stable (Theorem 4)", _loop_text(row.get("closed_loop")), "-",
-                        f"{what} with the network observer online, against the same gain on {truth} "
-                        "(docs/output.md)."))
+                        f"{what} with the network observer online, against the same gain on {truth}. J is each "
+                        "design's own cost over the loop's horizon (" + ("Q, R on the cluster averages and inputs"
+                                                                         if key == "reduced" else
+                                                                         "Q_full, R_full on all 25 agents and inputs")
+                        + "): compare it with the line's own true-state J, not across designs (docs/output.md)."))
     p73 = PAPER["7.3"]["network_slow_eigenvalues"]
     ours = [v for v in _network_slow_eigenvalues() if abs(v) > 1e-9]
     rows.append(Row("Table 2", "network slow eigenvalues (nonzero)", _fmt(p73, 3), _fmt(ours, 3),

@@ -146,6 +146,9 @@ def run_section_7(*, quick: bool = False, seed: int = 0, progress: _PROGRESS | N
                               lambda: paper.section_7_3(seed=seed, return_runs=True))
     runs["7.3"] = r["output"]
     table_2 = getattr(paper, "table_2", None)
+    if quick and table_2 is not None:
+        skipped["table_2_full_shaped"] = ("--quick skips Table 2's full design with shaped exploration (240 s of "
+                                          "exploration observed, about a minute)")
     if table_2 is None:
         skipped["table_2"] = "sptoolbox.paper has no table_2 in this build (it needs the output-feedback module)"
     else:
@@ -250,8 +253,8 @@ def comparison_rows(result: Section7) -> list[Row]:
             "As above, same data length as the full-state design."),
         Row("Table 1", "CPU ratio full / reduced", _ratio(pt1["cpu_s"]["full"], pt1["cpu_s"]["reduced"]),
             _ratio(full["cpu_s"], red["cpu_s"]) if full else not_run, "-",
-            "The reduction pays in both; our full-state learner forms its 950 x 950 Gram matrix once and each "
-            "iteration solves one system of that size, which narrows the gap."),
+            "The reduction pays in both. CPU time on a shared machine varies from run to run (the reduced "
+            "design's fraction of a second most), so the ratio is a rough one; benchmarks/ measures it properly."),
     ]
     s72 = n["7.2"]
     p72 = s72["paper"]

@@ -7,6 +7,7 @@ signals, network weights, K0) the functions say what they use instead.
 from __future__ import annotations
 
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -256,7 +257,8 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
     :class:`~sptoolbox.experiment.ObserverSettings`. The reduced design learns from the cluster averages of
     the estimate (40 unknowns), the full one from the whole estimate (950 unknowns). "Minimum learning time" is
     ``unknowns * T`` as in :func:`table_1`; CPU time is this toolbox's (simulate, observe, learn; one run each,
-    ``time.process_time``, the observer-in-the-loop simulation left out), not the paper's MATLAB.
+    ``time.process_time``, the observer-in-the-loop simulation left out), not the paper's MATLAB; ``observe_s``
+    and ``learn_s`` are wall-clock seconds (on a busy machine their sum can exceed ``cpu_s``).
 
     Three designs: ``full``, the full-order design as the paper runs it (the default exploration, ``n_intervals``
     intervals); ``full_shaped``, the same learner with the exploration ``within_cluster_gain`` times stronger in
@@ -302,7 +304,7 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
         ``diagnosis`` (failed designs); the published numbers under ``paper``. With ``return_runs`` a pair
         ``(numbers, runs)``.
     """
-    from ..errors import SptoolboxError
+    from ..errors import SptoolboxError, UncertaintyWarning
     from ..experiment import LearningSettings, n_unknowns, run_network_output_learning
     from ..experiment._output import SHAPED_FULL_GAIN, SHAPED_FULL_INTERVALS
     from ..models import load_model
@@ -334,8 +336,13 @@ def table_2(*, seed: int = 0, n_intervals: int = 1900, n_intervals_reduced: int 
             continue
         c0 = time.process_time()
         try:
-            run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
-                                              observer_settings, within_cluster_gain=None if gain == 1.0 else gain)
+            with warnings.catch_warnings():
+                # The jackknife's verdict is the row's (uncertainty, trustworthy; the report marks it), and its
+                # advice names learn's options, which a caller of table_2 does not have.
+                warnings.simplefilter("ignore", UncertaintyWarning)
+                run = run_network_output_learning(plant, learner, LearningSettings(n_intervals=n_int, seed=seed),
+                                                  observer_settings,
+                                                  within_cluster_gain=None if gain == 1.0 else gain)
         except SptoolboxError as exc:
             cpu = time.process_time() - c0
             err = getattr(exc, "estimation_error", None) or {}

@@ -39,10 +39,27 @@ def test_shaping_keeps_cluster_moves_and_scales_within_cluster_ones(plant):
     np.testing.assert_allclose(within_cluster_shaping(net, 1.0), np.eye(net.n_inputs), atol=1e-12)
 
 
-@pytest.mark.parametrize("gain", [0.5, -3, float("nan"), float("inf"), "big"])
+@pytest.mark.parametrize("gain", [0.5, -3, float("nan"), float("inf"), "big", True, None])
 def test_a_gain_below_one_or_not_a_number_is_refused(plant, gain):
     with pytest.raises(ModelError, match="within_cluster_gain must be a"):
         within_cluster_shaping(plant.network, gain)
+
+
+def test_a_plant_is_taken_for_its_network_and_anything_else_refused(plant):
+    np.testing.assert_allclose(within_cluster_shaping(plant, 20.0), within_cluster_shaping(plant.network, 20.0))
+    with pytest.raises(ModelError, match="needs a clustered network"):
+        within_cluster_shaping(load_model("chow-kokotovic"), 20.0)
+
+
+def test_run_network_output_learning_refuses_what_is_not_a_network():
+    with pytest.raises(ModelError, match="needs a clustered network plant.*run_output_learning"):
+        run_network_output_learning(load_model("chow-kokotovic-output"), "central")
+
+
+@pytest.mark.parametrize(("key", "value"), [("intra_error", -1.0), ("inter_error", "x"), ("intra_error", float("nan"))])
+def test_a_bad_coupling_error_is_named(plant, key, value):
+    with pytest.raises(ModelError, match=f"{key} must be a"):
+        run_network_output_learning(plant, "central", LearningSettings(n_intervals=100), **{key: value})
 
 
 def test_a_bad_gain_is_refused_before_anything_is_simulated(plant):
