@@ -320,8 +320,10 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                      f"(simulated decay); J {_fmt(c['J'])} vs {_fmt(c['J_state_feedback'])} with {truth}{gap}, "
                      f"{what} RMS gap {_fmt(c['rms_gap'])}"))
     t = data["timings"]
+    extra = [f"{label} {t[key]:.3f} s" for key, label in (("observe_s", "observer"), ("uncertainty_s", "jackknife"),
+                                                            ("closed_loop_s", "observer loop")) if key in t]
     rows.append(("time simulate / learn", f"{t['simulate_s']:.3f} s / {t['learn_s']:.3f} s"
-                 + (f" (observer {t['observe_s']:.3f} s)" if "observe_s" in t else "")))
+                 + (f" ({', '.join(extra)})" if extra else "")))
     print_table(rows, title="sptoolbox learn")
     return EXIT_OK
 
