@@ -965,10 +965,10 @@ def _reproduce_time():
         t0 = time.perf_counter()
         d = cli_json("reproduce", "--out", folder, *extra)
         out[f"{name}_wall_s"] = f"{time.perf_counter() - t0:.0f} s"
-        out[f"{name}_compute_s"] = f"{sum(d['seconds'].values()):#.2g} s"
-        out[f"{name}_table_2_s"] = f"{d['seconds']['table_2']:#.2g} s"
+        out[f"{name}_compute_s"] = f"{sum(d['seconds'].values()):.2g} s"
+        out[f"{name}_table_2_s"] = f"{d['seconds']['table_2']:.2g} s"
         if name == "full":
-            out["table_1_s"] = f"{d['seconds']['table_1']:#.2g} s"
+            out["table_1_s"] = f"{d['seconds']['table_1']:.2g} s"
     out["load"] = f"{os.getloadavg()[0]:.1f}"
     return out
 

@@ -498,14 +498,14 @@ real_plant:
   three_warning: 'warning: eps = 0.557 (the slow model''s fastest mode over the fast block''s slowest): the time scales are weakly separated (eps >= 0.5), so the reduced design has no O(eps) guarantee; check the learned gain on the full plant (sptoolbox certify) and its uncertainty'
   unknowns: '26'
 reproduce_time:
-  full_compute_s: 5.2 s
-  full_table_2_s: 3.2 s
-  full_wall_s: 8 s
-  load: '1.8'
-  quick_compute_s: 3.8 s
-  quick_table_2_s: 3.2 s
-  quick_wall_s: 7 s
-  table_1_s: 0.89 s
+  full_compute_s: 58 s
+  full_table_2_s: 55 s
+  full_wall_s: 67 s
+  load: '1.4'
+  quick_compute_s: 6.9 s
+  quick_table_2_s: 5.7 s
+  quick_wall_s: 13 s
+  table_1_s: 1.8 s
 slow_learner:
   J_on_full: '7.7848'
   J_on_full5: '7.78478'
@@ -559,9 +559,9 @@ table_2:
   shaped_status: ok
   shaped_trustworthy: 'no'
 table_2_cpu:
-  full: 3.6 s
-  reduced: 1.6 s
-  shaped: 80. s
+  full: 3.2 s
+  reduced: 1.4 s
+  shaped: 55 s
 table_2_seeds:
   failed_seeds: '4'
   learned: 4 of 5

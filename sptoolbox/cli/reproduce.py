@@ -28,7 +28,7 @@ def register(sub: Any) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing report in DIR")
     p.add_argument("--quick", action="store_true",
                    help="less data, no full-state 25-agent design and no shaped full output-feedback design "
-                   "(about half a minute of computation instead of about a minute and a half)")
+                   "(seconds instead of about a minute)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of every exploration design (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object (files, every row) instead of text")
     p.set_defaults(func=_cmd_reproduce)
