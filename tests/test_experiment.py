@@ -106,7 +106,8 @@ def test_registry_reproduces_the_former_workflows(case):
     run = run_experiment(_plant(plant_name), learner, LearningSettings(n_intervals=n))
     after = run.to_dict()
     timings = after.pop("timings")
-    assert [k for k in timings if k not in ("uncertainty_s", "closed_loop_s")] == before["timing_keys"]
+    assert [k for k in timings if k not in ("uncertainty_s", "closed_loop_s", "closed_loop_cpu_s")
+            ] == before["timing_keys"]
     _same({k: v for k, v in before.items() if k != "timing_keys"}, after)
     dim, m = learner_spec(run.plant, learner).prepare(run.plant, LearningSettings(n_intervals=n), {}).dims
     assert after["unknowns"] == n_unknowns(dim, m)

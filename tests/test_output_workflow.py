@@ -151,7 +151,8 @@ def test_table_2_reports_both_designs(monkeypatch, network_run):
     calls = []
 
     def fake(plant, learner, settings, observer_settings, **options):
-        calls.append((learner, settings.n_intervals, options.get("closed_loop", True)))
+        calls.append((learner, settings.n_intervals, options.get("closed_loop", True),
+                      options.get("within_cluster_gain")))
         if learner == "full":
             raise ConvergenceError("learning from the observer's estimate failed (test)")
         return network_run
@@ -159,9 +160,11 @@ def test_table_2_reports_both_designs(monkeypatch, network_run):
     # Wherever paper.table_2 looks it up: the former module's name or the experiment package's.
     monkeypatch.setattr(ow, "run_network_output_learning", fake)
     monkeypatch.setattr(ex, "run_network_output_learning", fake)
-    out = paper.table_2(n_intervals=1900, n_intervals_reduced=1000)
-    # (closed_loop=False: the CPU column is simulate + observe + learn, as the paper's)
-    assert calls == [("full", 1900, False), ("central", 1000, False)]
+    out = paper.table_2(n_intervals=1900, n_intervals_reduced=1000, n_intervals_shaped=3000)
+    # Every design with the observer in its loop (the CPU column leaves the loop's seconds out); the shaped one
+    # with table_2's default within-cluster gain
+    assert calls == [("full", 1900, True, None), ("full", 3000, True, 20.0), ("central", 1000, True, None)]
+    assert out["full_shaped"]["status"] == "failed" and out["full_shaped"]["within_cluster_gain"] == 20.0
     assert out["full"]["status"] == "failed" and "test" in out["full"]["error"] and out["full"]["cpu_s"] >= 0
     assert out["full"]["unknowns"] == 950 and out["full"]["min_learning_time_s"] == pytest.approx(9.5)
     assert out["reduced"]["status"] == "ok" and out["reduced"]["unknowns"] == 40 and out["reduced"]["stable"]

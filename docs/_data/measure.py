@@ -799,7 +799,7 @@ def _table_2():
         })
     loop = r["closed_loop"]
     out.update({"reduced_loop": "stable" if loop["stable"] else "NOT stable",
-                "reduced_loop_J_gap": pct(loop["J_rel_gap"], 1), "reduced_loop_rms_gap": f"{loop['rms_gap']:.2g}"})
+                "reduced_loop_J_gap": pct(loop["J_rel_gap"], 1)})
     return out
 
 

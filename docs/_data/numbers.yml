@@ -542,7 +542,6 @@ table_2:
   reduced_K_rel: 0.77 %
   reduced_loop: stable
   reduced_loop_J_gap: 3.4 %
-  reduced_loop_rms_gap: '0.055'
   reduced_rms: '0.042'
   reduced_rms_rel: 1.4 %
   shaped_J_ratio: '1.017'
