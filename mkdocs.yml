@@ -92,6 +92,7 @@ nav:
       - Clustered networks: networks.md
       - Output feedback: output.md
       - Gap studies and Dask: gap.md
+      - "Failure-mode atlas": atlas.md
       - Reliability: reliability.md
       - Examples: examples.md
       - Reproducing the paper: reproduce.md

@@ -15,6 +15,7 @@ from . import networks as networks  # noqa: F401  (registers the network cases)
 from . import output_feedback as output_feedback  # noqa: F401  (registers the Section 7.3 output-feedback case)
 from . import power as power  # noqa: F401  (registers the ANDES grid cases)
 from . import real_plants as real_plants  # noqa: F401  (registers the power-system cases of examples/plants)
+from . import study_atlas as study_atlas  # noqa: F401  (registers the failure-mode atlas case)
 from ._harness import (
     CASES,
     DEFAULT_REPEATS,

@@ -825,6 +825,40 @@ def _table_1_cpu():
     return {"full": f"{f:#.2g} s", "reduced": f"{r:#.2g} s", "ratio": f"{f / r:.0f}x"}
 
 
+@group("atlas")
+def _atlas():
+    """The failure-mode atlas of the paper plant at its default grid (sptoolbox.study.atlas; about 10 s serially)."""
+    from sptoolbox.models import load_model
+    from sptoolbox.study import atlas
+
+    r = atlas(load_model("chow-kokotovic"))
+    cells = r.cells
+    by_class: dict[str, int] = {}
+    for c in cells:
+        by_class[c["class"]] = by_class.get(c["class"], 0) + 1
+    accurate_tops = sorted({c["band_ratio"] for c in cells if c["class"] == "accurate"})
+    refs, d = r.references, r.default_cell
+    at = {(c["band_ratio"], c["intervals"]): c for c in cells}
+    return {
+        "fast_bandwidth": f"{r.fast_bandwidth:.3g} rad/s",
+        "tolerance": pct(r.tolerance, 2),
+        "n_cells": str(len(cells)),
+        "n_accurate": str(by_class.get("accurate", 0)),
+        "n_biased": str(by_class.get("biased", 0)),
+        "n_failed": str(len(cells) - by_class.get("accurate", 0) - by_class.get("biased", 0)),
+        "accurate_top_max": f"{max(accurate_tops):g}" if accurate_tops else "none",
+        "default_class": d["class"],
+        "default_K_rel": pct2(d["K_rel_median"]),
+        "K_exact_rel": pct2(refs["K_exact_rel"]),
+        "K_full_slow_rel": pct2(refs["K_full_slow_rel"]),
+        "default_vs_K_exact": pct2(refs["default_vs_K_exact"]),
+        "cell_0_5_2000": pct2(at[(0.5, 2000)]["K_rel_median"]),
+        "cell_1_2000": pct2(at[(1.0, 2000)]["K_rel_median"]),
+        "cell_0_05_100": pct2(at[(0.05, 100)]["K_rel_median"]),
+        "cell_0_05_100_class": at[(0.05, 100)]["class"],
+    }
+
+
 @group("table_2_seeds")
 def _table_2_seeds():
     """How often Table 2's shaped full design learns: seeds 0-4 with table_2's gain and record (about 4 minutes)."""
@@ -987,6 +1021,37 @@ def _large_networks() -> dict[str, str]:
         "eps10000": sci(n2.eps_coupling, 2),
         "edges10000": f"{n2.n_edges:,}",
     }
+
+
+@group("atlas_time", machine=True)
+def _atlas_time() -> dict[str, str]:
+    """`sptoolbox bench --case atlas_paper_plant gap_eps_sweep_20_seeds --repeats 3`: the atlas against the gap sweep
+    (the baseline of the same run, on the same two worker processes), idle and beside a concurrent atlas."""
+    import json
+    import subprocess
+
+    cmd = [sys.executable, "-m", "sptoolbox.cli", "bench", "--case", "atlas_paper_plant", "gap_eps_sweep_20_seeds",
+           "--repeats", "3", "--json"]
+    out: dict[str, str] = {}
+    for label in ("idle", "loaded"):
+        load = None
+        if label == "loaded":  # a second atlas on both cores for the whole measurement
+            load = subprocess.Popen([sys.executable, "-c", "from sptoolbox.models import load_model\n"
+                                     "from sptoolbox.study import atlas, open_executor\n"
+                                     "with open_executor(workers=2) as ex:\n"
+                                     "    [atlas(load_model('chow-kokotovic'), executor=ex) for _ in range(20)]"],
+                                    cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            d = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT).stdout)
+        finally:
+            if load is not None:
+                load.kill()
+        a, g = d["atlas_paper_plant"]["total_s"], d["gap_eps_sweep_20_seeds"]["total_s"]
+        out[f"{label}_atlas_s"] = f"{a:.3g} s"
+        out[f"{label}_gap_s"] = f"{g:.3g} s"
+        out[f"{label}_ratio"] = f"{a / g:.2f}"
+        out[f"{label}_load"] = f"{d['atlas_paper_plant']['load_avg'][0]:.1f}"
+    return out
 
 
 @group("bench", machine=True)

@@ -3,6 +3,32 @@
 _measured:
   machine: x86_64, 2 cores
   machine_date: '2026-12-18'
+atlas:
+  K_exact_rel: 0.46 %
+  K_full_slow_rel: 0.52 %
+  accurate_top_max: '0.1'
+  cell_0_05_100: 6.7 %
+  cell_0_05_100_class: biased
+  cell_0_5_2000: 25 %
+  cell_1_2000: 26 %
+  default_K_rel: 0.17 %
+  default_class: accurate
+  default_vs_K_exact: 0.29 %
+  fast_bandwidth: 46.5 rad/s
+  n_accurate: '13'
+  n_biased: '35'
+  n_cells: '48'
+  n_failed: '0'
+  tolerance: 0.91 %
+atlas_time:
+  idle_atlas_s: 10.4 s
+  idle_gap_s: 8.4 s
+  idle_load: '1.1'
+  idle_ratio: '1.24'
+  loaded_atlas_s: 20.4 s
+  loaded_gap_s: 17.7 s
+  loaded_load: '2.6'
+  loaded_ratio: '1.15'
 band:
   near_fast_K_rel: 19-28 %
 bench:

@@ -1,8 +1,9 @@
 """The ``sptoolbox`` command: parses arguments, calls the library, prints text or ``--json``.
 
 Arguments are parsed before anything heavy is imported, so ``sptoolbox --help`` is fast: each command module
-(:mod:`.reference`, :mod:`.learn`, :mod:`.certify`, :mod:`.bench`, :mod:`.gap`, :mod:`.reproduce`) adds its
-subcommands with ``register(subparsers)`` and imports the library only inside the functions that run a command.
+(:mod:`.reference`, :mod:`.learn`, :mod:`.certify`, :mod:`.bench`, :mod:`.gap`, :mod:`.atlas`, :mod:`.reproduce`)
+adds its subcommands with ``register(subparsers)`` and imports the library only inside the functions that run a
+command.
 The shared argument types and printing helpers live in :mod:`._common`; no command module imports this one.
 Exit status: 0 success, 2 bad input (one ``error: ...`` line on stderr), 1 failed computation.
 """
@@ -44,7 +45,7 @@ __all__ = [
 
 # The command modules, in the order their commands are listed by --help. Each adds its subcommands with
 # register(subparsers); none imports anything heavy at module level.
-_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "reproduce", "import_andes")
+_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "atlas", "reproduce", "import_andes")
 
 
 def build_parser() -> argparse.ArgumentParser:

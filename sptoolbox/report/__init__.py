@@ -5,6 +5,7 @@ Section 7 (and of the scripts in ``examples/``) are the ``figure_*`` functions; 
 report of ``sptoolbox reproduce``.
 """
 
+from ._atlas_figures import plot_atlas as plot_atlas
 from ._figures import plot_convergence as plot_convergence
 from ._figures import save_figure as save_figure
 from ._gap_figures import plot_gap_study as plot_gap_study
@@ -38,6 +39,7 @@ __all__ = [
     "figure_slow_state",
     "network_initial_state",
     "plot_convergence",
+    "plot_atlas",
     "plot_gap_study",
     "plot_noise_study",
     "plot_output_feedback",

@@ -1,4 +1,5 @@
-"""Studies of the reduced design: O(eps) gap sweeps (Theorem 2), Q scale (Theorem 3), exploration length.
+"""Studies of the reduced design: O(eps) gap sweeps (Theorem 2), Q scale (Theorem 3), exploration length, and
+the failure-mode atlas of the slow-state learner (band against record length, :func:`atlas`).
 
 Every sweep runs its learning tasks on any :class:`concurrent.futures.Executor`: serially by default, on local
 processes (``open_executor(workers=N)``) or on a Dask cluster (``open_executor(scheduler=ADDRESS)``, i.e.
@@ -7,6 +8,11 @@ every executor. Results are tidy rows (CSV always, a pandas DataFrame when panda
 and their confidence intervals. Nothing heavy is imported until a sweep runs. See docs/gap.md.
 """
 
+from ._atlas import ATLAS_CLASSES as ATLAS_CLASSES
+from ._atlas import DEFAULT_BAND_RATIOS as DEFAULT_BAND_RATIOS
+from ._atlas import DEFAULT_INTERVALS as DEFAULT_INTERVALS
+from ._atlas import AtlasResult as AtlasResult
+from ._atlas import atlas as atlas
 from ._executors import SerialExecutor as SerialExecutor
 from ._executors import StudyError as StudyError
 from ._executors import describe_executor as describe_executor
@@ -27,12 +33,17 @@ from ._table import rows_to_frame as rows_to_frame
 from ._table import write_csv as write_csv
 
 __all__ = [
+    "ATLAS_CLASSES",
+    "AtlasResult",
+    "DEFAULT_BAND_RATIOS",
+    "DEFAULT_INTERVALS",
     "EPS_COLUMNS",
     "SLOPE_COLUMNS",
     "SerialExecutor",
     "Slope",
     "StudyError",
     "SweepResult",
+    "atlas",
     "describe_executor",
     "eps_sweep",
     "exploration_length_sweep",

@@ -1,0 +1,247 @@
+"""The failure-mode atlas of the slow-state learner: exploration band against record length, every cell classified.
+
+Algorithm 1 learns ``Kbar`` from the slow state alone only inside a region of its settings: the exploration must
+stay below the fast modes (above them the slow state no longer follows the slow model and the gain is biased by
+``O(eps omega)``), and the record must be long enough for the rank condition and for the boundary layer to be
+dropped. :func:`atlas` sweeps the top of the band, as a fraction of the plant's fast bandwidth, against the number
+of learning intervals, learns for several exploration seeds in each cell, and classifies every run:
+
+``accurate``
+    learned, stabilizes the full plant, and within the ``O(eps)`` floor of ``Kbar``
+    (:attr:`AtlasResult.tolerance`);
+``biased``
+    learned and stabilizing, but further from ``Kbar`` than the floor;
+``rank_deficient``
+    the data do not determine the unknowns (:class:`~sptoolbox.errors.RankError`);
+``not_converged``
+    the Kleinman iteration failed (an indefinite ``P_k``, no convergence: :class:`~sptoolbox.errors.ConvergenceError`);
+``destabilizing``
+    learned, but the gain does not stabilize the full plant.
+
+A cell's class is the majority over its seeds (a tie goes to the worse class). The tasks run on any executor of
+:mod:`sptoolbox.study` (serially, local processes, Dask), one task per (cell, seed), seeded, so the atlas is the
+same on every executor. See docs/atlas.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections import Counter
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConvergenceError, RankError
+from ._executors import StudyError, describe_executor, run_tasks
+
+__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_INTERVALS", "AtlasResult", "atlas", "atlas_task"]
+
+#: The classes, from best to worst (a tie between seeds goes to the later one).
+ATLAS_CLASSES = ("accurate", "biased", "not_converged", "rank_deficient", "destabilizing", "error")
+#: Top of the exploration band over the plant's fast bandwidth (the default band ends at 0.05).
+DEFAULT_BAND_RATIOS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 3.0)
+#: Learning intervals (of ``settings.interval``) after the discard window.
+DEFAULT_INTERVALS = (50, 100, 200, 500, 1000, 2000)
+#: The band's bottom is its top over this ratio (as in the default band, one decade).
+BAND_DECADE = 10.0
+
+
+def atlas_task(plant: Any, band: tuple[float, float] | None, n_intervals: int | None, seed: int,
+               interval: float, tolerance: float, Kbar: list[list[float]]) -> dict[str, Any]:
+    """One learning run of the atlas, classified (module level: process pools and Dask import it by name).
+
+    ``band`` / ``n_intervals`` None: the learner's defaults (the atlas's default cell).
+    """
+    from ..errors import SptoolboxError
+    from ..experiment import LearningSettings, run_learning
+
+    settings = LearningSettings(n_intervals=n_intervals, band=band, seed=seed, interval=interval,
+                                uncertainty_blocks=None)  # (judged against the model: no jackknife per run)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (the class says what a warning would; the study has many runs)
+        try:
+            run = run_learning(plant, "slow", settings)
+        except RankError as exc:
+            return {"class": "rank_deficient", "error": _first_line(exc)}
+        except ConvergenceError as exc:
+            return {"class": "not_converged", "error": _first_line(exc)}
+        except SptoolboxError as exc:
+            return {"class": "error", "error": _first_line(exc)}
+    K = np.asarray(run.learner.K_, dtype=float)
+    ref = np.asarray(Kbar, dtype=float)
+    K_rel = float(np.linalg.norm(K - ref) / np.linalg.norm(ref))
+    if run.stable is False:
+        cls = "destabilizing"
+    else:
+        cls = "accurate" if K_rel <= tolerance else "biased"
+    return {"class": cls, "K_rel": K_rel, "K": K.tolist(), "band": [float(b) for b in run.settings.band],
+            "n_intervals": int(run.settings.n_intervals), "error": None}
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+@dataclasses.dataclass(frozen=True)
+class AtlasResult:
+    """What :func:`atlas` measured.
+
+    Attributes
+    ----------
+    system : str
+    band_ratios, intervals : tuple
+        The grid: band tops over the fast bandwidth (columns), learning intervals (rows).
+    seeds : int
+    fast_bandwidth : float
+        rad/s; the band of a cell is ``(ratio fb / 10, ratio fb)``.
+    tolerance : float
+        The ``accurate`` floor, relative to ``||Kbar||``: twice the gap between the exact slow-model gain
+        ``K(eps)`` and ``Kbar`` (the size of the ``O(eps)`` terms), or ``eps`` when ``K(eps)`` is not available.
+    cells : list of dict
+        One per (band ratio, intervals): ``band_ratio``, ``band``, ``intervals``, ``class``, ``counts`` (per
+        class), ``K_rel_median``, ``K_rel_spread`` (max - min over the seeds that learned; None when none did),
+        ``errors`` (the first failure's message, or None).
+    default_cell : dict
+        The same for the learner's default settings, with the ``band_ratio`` and ``intervals`` they resolve to.
+    references : dict
+        ``Kbar``, ``K_exact`` (``K(eps)``), ``K_full_slow`` (the full LQR gain's slow columns), their gaps to
+        ``Kbar`` (``*_rel``), and ``default_K_median``'s gaps to each (``default_vs_*``).
+    seconds : float
+    executor : str
+    """
+
+    system: str
+    band_ratios: tuple[float, ...]
+    intervals: tuple[int, ...]
+    seeds: int
+    fast_bandwidth: float
+    tolerance: float
+    cells: list[dict[str, Any]]
+    default_cell: dict[str, Any]
+    references: dict[str, Any]
+    seconds: float
+    executor: str
+
+    def cell(self, band_ratio: float, intervals: int) -> dict[str, Any]:
+        """The cell of a grid point."""
+        for c in self.cells:
+            if math.isclose(c["band_ratio"], band_ratio) and c["intervals"] == intervals:
+                return c
+        raise KeyError(f"no cell at band ratio {band_ratio:g}, {intervals} intervals")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready (``sptoolbox atlas --json``)."""
+        return {"system": self.system, "band_ratios": list(self.band_ratios), "intervals": list(self.intervals),
+                "seeds": self.seeds, "fast_bandwidth": self.fast_bandwidth, "tolerance": self.tolerance,
+                "classes": list(ATLAS_CLASSES), "cells": self.cells, "default_cell": self.default_cell,
+                "references": self.references, "seconds": self.seconds, "executor": self.executor}
+
+
+def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
+          intervals: Sequence[int] = DEFAULT_INTERVALS, seeds: int = 5, executor: Executor | None = None,
+          progress: bool | None = False) -> AtlasResult:
+    """Classify the slow-state learner's runs over a grid of band tops and record lengths (docs/atlas.md).
+
+    Parameters
+    ----------
+    plant : Plant
+        A singularly perturbed or LTI plant (its design table's weights and ``K0``).
+    band_ratios : sequence of float
+        Band tops over the plant's fast bandwidth (each > 0); the band is one decade below its top.
+    intervals : sequence of int
+        Learning intervals per run (each >= 1), after the default discard window.
+    seeds : int
+        Exploration seeds ``0 .. seeds - 1`` per cell (>= 1).
+    executor : concurrent.futures.Executor, optional
+        :func:`~sptoolbox.study.open_executor`; default serial.
+    progress : bool or None
+
+    Returns
+    -------
+    AtlasResult
+
+    Raises
+    ------
+    StudyError
+        A clustered network, an empty or invalid grid, ``seeds < 1``.
+    """
+    from ..reference import full_lqr, gain_perturbation, slow_lqr
+
+    if hasattr(plant, "network"):
+        raise StudyError(f"atlas takes a singularly perturbed or LTI plant (Algorithm 1); {plant.name} is a "
+                         "clustered network")
+    ratios = tuple(float(r) for r in band_ratios)
+    counts = tuple(int(n) for n in intervals)
+    if not ratios or any(not (math.isfinite(r) and r > 0) for r in ratios):
+        raise StudyError(f"band_ratios must be numbers > 0; got {list(band_ratios)!r}")
+    if not counts or any(n < 1 for n in counts):
+        raise StudyError(f"intervals must be integers >= 1; got {list(intervals)!r}")
+    if len(set(ratios)) != len(ratios) or len(set(counts)) != len(counts):
+        raise StudyError("band_ratios and intervals must not repeat a value")
+    if int(seeds) < 1:
+        raise StudyError(f"seeds must be at least 1; got {seeds!r}")
+    s, d = plant.system, plant.design
+    fb = float(s.fast_bandwidth)
+    Kbar = slow_lqr(s, d.Q, d.R).K
+    refs: dict[str, Any] = {"Kbar": Kbar.tolist()}
+    try:
+        K_exact = gain_perturbation(s, d.Q, d.R).K_exact
+        refs.update(K_exact=K_exact.tolist(), K_exact_rel=_rel(K_exact, Kbar))
+        tolerance = 2.0 * refs["K_exact_rel"]
+    except Exception as exc:  # (a plant without a converging exact slow model: the floor falls back to eps)
+        K_exact = None
+        refs.update(K_exact=None, K_exact_rel=None, K_exact_error=_first_line(exc))
+        tolerance = float(s.eps)
+    try:
+        K_full = full_lqr(s, d.Q_full, d.R_full).K[:, : s.n_slow]
+        refs.update(K_full_slow=K_full.tolist(), K_full_slow_rel=_rel(K_full, Kbar))
+    except Exception as exc:
+        K_full = None
+        refs.update(K_full_slow=None, K_full_slow_rel=None, K_full_slow_error=_first_line(exc))
+    interval = 0.01
+    common = {"plant": plant, "interval": interval, "tolerance": tolerance, "Kbar": Kbar.tolist()}
+    grid = [(r, n) for n in counts for r in ratios]
+    tasks = [{**common, "band": (r * fb / BAND_DECADE, r * fb), "n_intervals": n, "seed": k}
+             for r, n in grid for k in range(int(seeds))]
+    tasks += [{**common, "band": None, "n_intervals": None, "seed": k} for k in range(int(seeds))]
+    results, seconds = run_tasks(atlas_task, tasks, executor, progress=progress, desc="atlas")
+    per = int(seeds)
+    cells = [_cell(r, n, (r * fb / BAND_DECADE, r * fb), results[i * per:(i + 1) * per])
+             for i, (r, n) in enumerate(grid)]
+    last = results[len(grid) * per:]
+    learned = [x for x in last if x.get("band") is not None]
+    band = learned[0]["band"] if learned else None
+    n_default = learned[0]["n_intervals"] if learned else None
+    default = _cell(None if band is None else band[1] / fb, n_default, band, last)
+    if learned:
+        K_med = np.median(np.array([x["K"] for x in learned]), axis=0)
+        refs["default_K_median"] = K_med.tolist()
+        refs["default_vs_Kbar"] = _rel(K_med, Kbar)
+        refs["default_vs_K_exact"] = None if K_exact is None else _rel(K_med, K_exact)
+        refs["default_vs_K_full_slow"] = None if K_full is None else _rel(K_med, K_full)
+    return AtlasResult(system=plant.name, band_ratios=ratios, intervals=counts, seeds=per, fast_bandwidth=fb,
+                       tolerance=float(tolerance), cells=cells, default_cell=default, references=refs,
+                       seconds=float(seconds), executor=describe_executor(executor))
+
+
+def _rel(K: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.linalg.norm(np.asarray(K) - np.asarray(ref)) / np.linalg.norm(ref))
+
+
+def _cell(ratio: float | None, n: int | None, band: Any, runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """A cell's summary; a run the executor could not run (``{"error": ...}`` only) counts as ``error``."""
+    classes = [x.get("class", "error") for x in runs]
+    counts = Counter(classes)
+    top = max(counts.values())
+    majority = max((c for c in counts if counts[c] == top), key=ATLAS_CLASSES.index)
+    rels = [x["K_rel"] for x in runs if x.get("K_rel") is not None]
+    first_error = next((x["error"] for x in runs if x.get("error")), None)
+    return {"band_ratio": ratio, "band": None if band is None else [float(b) for b in band], "intervals": n,
+            "class": majority, "counts": {c: counts.get(c, 0) for c in ATLAS_CLASSES},
+            "K_rel_median": float(np.median(rels)) if rels else None,
+            "K_rel_spread": float(max(rels) - min(rels)) if rels else None, "errors": first_error}
