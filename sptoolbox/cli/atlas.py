@@ -14,28 +14,31 @@ from typing import Any
 
 from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table
 
-__all__ = ["register", "OUTPUT_FILES", "DEFAULT_BAND_RATIOS", "DEFAULT_INTERVALS"]
+__all__ = ["register", "OUTPUT_FILES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS"]
 
 # What --out DIR holds: the whole JSON object and the map.
 OUTPUT_FILES = {"json": "atlas.json", "figure": "atlas.png"}
 # The grid of sptoolbox.study.atlas (repeated here so that parsing imports nothing heavy; a test keeps them equal).
 DEFAULT_BAND_RATIOS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 3.0)
-DEFAULT_INTERVALS = (50, 100, 200, 500, 1000, 2000)
+DEFAULT_RECORD_FRACTIONS = (0.025, 0.05, 0.1, 0.25, 0.5, 1.0)
 
 
 def _number_list(kind: type, what: str) -> Any:
     """argparse type: comma-separated numbers of ``kind``, each > 0 (float) or >= 1 (int), none repeated."""
 
     def parse(text: str) -> tuple[Any, ...]:
+        items = [v.strip() for v in text.split(",")]
+        if not any(items):
+            raise argparse.ArgumentTypeError(f"expected at least one value, got {text!r}")
+        if not all(items):
+            raise argparse.ArgumentTypeError(f"empty value in {text!r}; expected comma-separated {what}")
         try:
-            values = tuple(kind(v) for v in text.split(",") if v.strip())
+            values = tuple(kind(v) for v in items)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected comma-separated {what}, got {text!r}") from None
-        if not values:
-            raise argparse.ArgumentTypeError(f"expected at least one value, got {text!r}")
         bad = [v for v in values if not (math.isfinite(v) and v > 0)]
         if bad:
-            raise argparse.ArgumentTypeError(f"every value must be {what}; got {bad[0]!r}")
+            raise argparse.ArgumentTypeError(f"expected {what}; got {bad[0]!r}")
         if len(set(values)) != len(values):
             raise argparse.ArgumentTypeError(f"repeated value in {text!r}; give each once")
         return tuple(sorted(values))
@@ -59,9 +62,10 @@ def register(sub: Any) -> None:
     p.add_argument("--band-ratios", type=_number_list(float, "numbers > 0"), default=DEFAULT_BAND_RATIOS,
                    metavar="LIST", help="band tops over the fast bandwidth (default "
                    + ",".join(f"{r:g}" for r in DEFAULT_BAND_RATIOS) + ")")
-    p.add_argument("--intervals", type=_number_list(int, "integers >= 1"), default=DEFAULT_INTERVALS,
-                   metavar="LIST", help="learning intervals of 0.01 s per run (default "
-                   + ",".join(str(n) for n in DEFAULT_INTERVALS) + ")")
+    p.add_argument("--intervals", type=_number_list(int, "integers >= 1"), default=None,
+                   metavar="LIST", help="learning intervals of 0.01 s per run (default: "
+                   + ", ".join(f"{100 * f:g} %" for f in DEFAULT_RECORD_FRACTIONS) + " of the plant's own default "
+                   "record; 50,100,200,500,1000,2000 on chow-kokotovic)")
     p.add_argument("--seeds", type=_positive_int, default=5, metavar="N",
                    help="exploration seeds 0..N-1 per cell (default 5); a cell's class is their majority")
     where = p.add_mutually_exclusive_group()
@@ -123,11 +127,13 @@ _SHORT = {"accurate": "ok", "biased": "bias", "not_converged": "conv", "rank_def
 
 def _print_text(result: Any, data: dict[str, Any]) -> None:
     fb = result.fast_bandwidth
-    print(f"sptoolbox atlas: {result.system}, {len(result.band_ratios)} band tops x {len(result.intervals)} record "
-          f"lengths x {result.seeds} seeds ({len(result.cells) * result.seeds + result.seeds} learning runs; "
-          f"{result.executor}, {result.seconds:.1f} s)")
-    print(f"  fast bandwidth {fb:.4g} rad/s; accurate = within {100 * result.tolerance:.2g} % of Kbar; "
-          "cells: class (majority of the seeds) and median ||K - Kbar|| / ||Kbar||")
+    print(f"sptoolbox atlas: {result.system}, band tops {len(result.band_ratios)} x record lengths "
+          f"{len(result.intervals)} x seeds {result.seeds} ({len(result.cells) * result.seeds + result.seeds} "
+          f"learning runs; {result.executor}, {result.seconds:.1f} s)")
+    print(f"  fast bandwidth {fb:.4g} rad/s; accurate = within {100 * result.tolerance:.2g} % of Kbar "
+          f"({result.tolerance_rule})")
+    print("  cells: the majority class of the seeds (ok accurate, bias biased, conv not converged, rank rank "
+          "deficient, UNST destabilizing, err error) and the median ||K - Kbar|| / ||Kbar|| of those that learned")
     header = ("intervals \\ band top / fb", *(f"{r:g}" for r in result.band_ratios))
     lines = [header]
     for n in sorted(result.intervals, reverse=True):
@@ -150,6 +156,12 @@ def _print_text(result: Any, data: dict[str, Any]) -> None:
             rows.append((label, f"{100 * rel:.2g} % from Kbar"
                          + ("" if vs is None else f"; the default learned gain is {100 * vs:.2g} % from it")))
     print_table(rows, title="references")
+    for note in result.notes:
+        print(f"  note: {note}")
+    first = next((c for c in result.cells if c["errors"] and c["class"] not in ("accurate", "biased")), None)
+    if first is not None:
+        print(f"  note: first failed cell (band top {first['band_ratio']:g} x fb, {first['intervals']:,} "
+              f"intervals, {first['class']}): {first['errors']}")
     if "out" in data:
         out = data["out"]
         print("  note: wrote " + ", ".join(str(out[k]) for k in ("json", "figure") if out.get(k)))

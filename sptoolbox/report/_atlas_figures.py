@@ -39,7 +39,8 @@ def plot_atlas(result: Any, path: str | os.PathLike[str]) -> str:
     from matplotlib.patches import Patch
 
     ratios, counts = list(result.band_ratios), list(result.intervals)
-    fig, ax = plt.subplots(figsize=(1.0 * len(ratios) + 2.6, 0.62 * len(counts) + 2.0), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(max(8.0, 1.0 * len(ratios) + 2.6), 0.62 * len(counts) + 2.3),
+                           constrained_layout=True)
     for c in result.cells:
         i, j = ratios.index(c["band_ratio"]), counts.index(c["intervals"])
         ax.add_patch(plt.Rectangle((i - 0.48, j - 0.46), 0.96, 0.92, color=CLASS_COLORS[c["class"]], alpha=0.85))
@@ -50,12 +51,19 @@ def plot_atlas(result: Any, path: str | os.PathLike[str]) -> str:
         dark = c["class"] in ("destabilizing", "error", "accurate")
         ax.text(i, j, label, ha="center", va="center", fontsize="x-small", color="white" if dark else "black")
     d = result.default_cell
-    if d["band_ratio"] is not None and d["intervals"] is not None:
+    gap = "-" if d["K_rel_median"] is None else f"{100 * d['K_rel_median']:.2g} %"
+    on_grid = (d["band_ratio"] is not None and d["intervals"] is not None
+               and ratios[0] <= d["band_ratio"] <= ratios[-1] and counts[0] <= d["intervals"] <= counts[-1])
+    if not on_grid:  # (never clamped onto a cell it does not belong to)
+        where = ("did not learn" if d["band_ratio"] is None else
+                 f"band top {d['band_ratio']:.3g} x fb, {d['intervals']:,} intervals, off the grid")
+        fig.text(0.01, 0.005, f"defaults: {d['class']}, {gap} ({where})", fontsize="small", ha="left", va="bottom")
+    else:
         x = float(np.interp(np.log(d["band_ratio"]), np.log(ratios), np.arange(len(ratios))))
         y = float(np.interp(np.log(d["intervals"]), np.log(counts), np.arange(len(counts))))
         # (in the square's upper right corner, so the cell's label stays readable)
         ax.plot(x + 0.3, y + 0.24, marker="*", ms=14, mec="black", mfc="white", ls="none",
-                label=f"defaults ({d['class']}, {100 * (d['K_rel_median'] or float('nan')):.2g} %)")
+                label=f"defaults ({d['class']}, {gap})")
     if min(ratios) < 1 < max(ratios) and 1.0 not in ratios:
         ax.axvline(float(np.interp(0.0, np.log(ratios), np.arange(len(ratios)))), color="0.2", ls="--", lw=1)
     ax.set_xticks(range(len(ratios)), [f"{r:g}" for r in ratios])
@@ -67,8 +75,11 @@ def plot_atlas(result: Any, path: str | os.PathLike[str]) -> str:
     ax.set_ylim(-0.5, len(counts) - 0.5)
     ax.set_xlabel(f"top of the exploration band / fast bandwidth ({result.fast_bandwidth:.4g} rad/s; 1 in bold)")
     ax.set_ylabel("learning intervals")
+    floor = ("twice the O(eps) gap of K(eps)" if result.tolerance_rule.startswith("twice") else
+             "eps: K(eps) not available")
     ax.set_title(f"Where the slow-state learner works: {result.system}, {result.seeds} seeds per cell\n"
-                 f"accurate: within {100 * result.tolerance:.2g} % of Kbar (twice the O(eps) gap of K(eps))",
+                 f"accurate: within {100 * result.tolerance:.2g} % of Kbar ({floor})\n"
+                 "label: median gap to Kbar of the seeds that learned; k/N: seeds in the cell's class",
                  fontsize="medium")
     present = [k for k in CLASS_COLORS if any(c["class"] == k for c in result.cells) or k == d["class"]]
     handles = [Patch(color=CLASS_COLORS[k], label=k.replace("_", " ")) for k in present]

@@ -10,7 +10,7 @@ and their confidence intervals. Nothing heavy is imported until a sweep runs. Se
 
 from ._atlas import ATLAS_CLASSES as ATLAS_CLASSES
 from ._atlas import DEFAULT_BAND_RATIOS as DEFAULT_BAND_RATIOS
-from ._atlas import DEFAULT_INTERVALS as DEFAULT_INTERVALS
+from ._atlas import DEFAULT_RECORD_FRACTIONS as DEFAULT_RECORD_FRACTIONS
 from ._atlas import AtlasResult as AtlasResult
 from ._atlas import atlas as atlas
 from ._executors import SerialExecutor as SerialExecutor
@@ -36,7 +36,7 @@ __all__ = [
     "ATLAS_CLASSES",
     "AtlasResult",
     "DEFAULT_BAND_RATIOS",
-    "DEFAULT_INTERVALS",
+    "DEFAULT_RECORD_FRACTIONS",
     "EPS_COLUMNS",
     "SLOPE_COLUMNS",
     "SerialExecutor",

@@ -38,14 +38,15 @@ import numpy as np
 from ..errors import ConvergenceError, RankError
 from ._executors import StudyError, describe_executor, run_tasks
 
-__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_INTERVALS", "AtlasResult", "atlas", "atlas_task"]
+__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS", "AtlasResult", "atlas", "atlas_task"]
 
 #: The classes, from best to worst (a tie between seeds goes to the later one).
 ATLAS_CLASSES = ("accurate", "biased", "not_converged", "rank_deficient", "destabilizing", "error")
 #: Top of the exploration band over the plant's fast bandwidth (the default band ends at 0.05).
 DEFAULT_BAND_RATIOS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 3.0)
-#: Learning intervals (of ``settings.interval``) after the discard window.
-DEFAULT_INTERVALS = (50, 100, 200, 500, 1000, 2000)
+#: Record lengths of the default grid, as fractions of the plant's own default record (50 ... 2,000 intervals on
+#: the paper plant, whose default record is 2,000): the grid follows the plant, and its top row is the default's.
+DEFAULT_RECORD_FRACTIONS = (0.025, 0.05, 0.1, 0.25, 0.5, 1.0)
 #: The band's bottom is its top over this ratio (as in the default band, one decade).
 BAND_DECADE = 10.0
 
@@ -102,6 +103,11 @@ class AtlasResult:
     tolerance : float
         The ``accurate`` floor, relative to ``||Kbar||``: twice the gap between the exact slow-model gain
         ``K(eps)`` and ``Kbar`` (the size of the ``O(eps)`` terms), or ``eps`` when ``K(eps)`` is not available.
+    tolerance_rule : str
+        Which of the two, in words.
+    notes : list of str
+        What the map cannot show by itself: the default settings off the grid, ``Kbar`` not stabilizing the full
+        plant, the floor's fallback.
     cells : list of dict
         One per (band ratio, intervals): ``band_ratio``, ``band``, ``intervals``, ``class``, ``counts`` (per
         class), ``K_rel_median``, ``K_rel_spread`` (max - min over the seeds that learned; None when none did),
@@ -121,6 +127,8 @@ class AtlasResult:
     seeds: int
     fast_bandwidth: float
     tolerance: float
+    tolerance_rule: str
+    notes: list[str]
     cells: list[dict[str, Any]]
     default_cell: dict[str, Any]
     references: dict[str, Any]
@@ -138,12 +146,13 @@ class AtlasResult:
         """JSON-ready (``sptoolbox atlas --json``)."""
         return {"system": self.system, "band_ratios": list(self.band_ratios), "intervals": list(self.intervals),
                 "seeds": self.seeds, "fast_bandwidth": self.fast_bandwidth, "tolerance": self.tolerance,
+                "tolerance_rule": self.tolerance_rule, "notes": list(self.notes),
                 "classes": list(ATLAS_CLASSES), "cells": self.cells, "default_cell": self.default_cell,
                 "references": self.references, "seconds": self.seconds, "executor": self.executor}
 
 
 def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
-          intervals: Sequence[int] = DEFAULT_INTERVALS, seeds: int = 5, executor: Executor | None = None,
+          intervals: Sequence[int] | None = None, seeds: int = 5, executor: Executor | None = None,
           progress: bool | None = False) -> AtlasResult:
     """Classify the slow-state learner's runs over a grid of band tops and record lengths (docs/atlas.md).
 
@@ -153,8 +162,9 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
         A singularly perturbed or LTI plant (its design table's weights and ``K0``).
     band_ratios : sequence of float
         Band tops over the plant's fast bandwidth (each > 0); the band is one decade below its top.
-    intervals : sequence of int
-        Learning intervals per run (each >= 1), after the default discard window.
+    intervals : sequence of int, optional
+        Learning intervals per run (each an integer >= 1), after the default discard window. Default:
+        :data:`DEFAULT_RECORD_FRACTIONS` of the plant's own default record (50 ... 2,000 on the paper plant).
     seeds : int
         Exploration seeds ``0 .. seeds - 1`` per cell (>= 1).
     executor : concurrent.futures.Executor, optional
@@ -169,34 +179,59 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     ------
     StudyError
         A clustered network, an empty or invalid grid, ``seeds < 1``.
+    AssumptionError
+        The learner cannot start on this plant (no stabilizing ``K0``), checked before any run: the same refusal
+        as ``run_learning``'s.
     """
+    from ..experiment import LearningSettings
+    from ..experiment._registry import learner_spec
     from ..reference import full_lqr, gain_perturbation, slow_lqr
 
     if hasattr(plant, "network"):
         raise StudyError(f"atlas takes a singularly perturbed or LTI plant (Algorithm 1); {plant.name} is a "
                          "clustered network")
-    ratios = tuple(float(r) for r in band_ratios)
-    counts = tuple(int(n) for n in intervals)
-    if not ratios or any(not (math.isfinite(r) and r > 0) for r in ratios):
+    try:
+        ratios = tuple(float(r) for r in band_ratios if not isinstance(r, bool))
+    except (TypeError, ValueError):
+        ratios = ()
+    if not ratios or len(ratios) != len(band_ratios) or any(not (math.isfinite(r) and r > 0) for r in ratios):
         raise StudyError(f"band_ratios must be numbers > 0; got {list(band_ratios)!r}")
-    if not counts or any(n < 1 for n in counts):
-        raise StudyError(f"intervals must be integers >= 1; got {list(intervals)!r}")
-    if len(set(ratios)) != len(ratios) or len(set(counts)) != len(counts):
+    if intervals is not None:
+        ok = all(isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1 for n in intervals)
+        if not intervals or not ok:
+            raise StudyError(f"intervals must be integers >= 1; got {list(intervals)!r}")
+    if len(set(ratios)) != len(ratios) or (intervals is not None and len(set(intervals)) != len(intervals)):
         raise StudyError("band_ratios and intervals must not repeat a value")
-    if int(seeds) < 1:
+    if isinstance(seeds, bool) or int(seeds) < 1:
         raise StudyError(f"seeds must be at least 1; got {seeds!r}")
+    # The learner's own checks first (a K0 that stabilizes, ...): a plant it cannot start on is refused here, not
+    # reported as a map of failed cells.
+    learner_spec(plant, "slow").prepare(plant, LearningSettings(), {})
     s, d = plant.system, plant.design
     fb = float(s.fast_bandwidth)
     Kbar = slow_lqr(s, d.Q, d.R).K
     refs: dict[str, Any] = {"Kbar": Kbar.tolist()}
+    notes: list[str] = []
     try:
         K_exact = gain_perturbation(s, d.Q, d.R).K_exact
         refs.update(K_exact=K_exact.tolist(), K_exact_rel=_rel(K_exact, Kbar))
         tolerance = 2.0 * refs["K_exact_rel"]
+        rule = "twice the O(eps) gap ||K(eps) - Kbar|| / ||Kbar|| of the exact slow model"
     except Exception as exc:  # (a plant without a converging exact slow model: the floor falls back to eps)
         K_exact = None
         refs.update(K_exact=None, K_exact_rel=None, K_exact_error=_first_line(exc))
         tolerance = float(s.eps)
+        rule = "eps (the exact slow model K(eps) could not be computed)"
+        notes.append(f"the floor fell back to eps = {s.eps:.3g}: {_first_line(exc)}")
+    try:
+        from ..reference import slow_gain_cost
+
+        if not math.isfinite(slow_gain_cost(s, Kbar, d.Q, d.R, S0=np.eye(s.n_states))):
+            notes.append("Kbar itself does not stabilize the full plant: 'accurate' is measured against a gain "
+                         "that should not be applied (the time scales are too weakly separated for the reduced "
+                         "design)")
+    except Exception:  # (the cost check is a courtesy; the cells' own verdicts stand)
+        pass
     try:
         K_full = full_lqr(s, d.Q_full, d.R_full).K[:, : s.n_slow]
         refs.update(K_full_slow=K_full.tolist(), K_full_slow_rel=_rel(K_full, Kbar))
@@ -205,19 +240,34 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
         refs.update(K_full_slow=None, K_full_slow_rel=None, K_full_slow_error=_first_line(exc))
     interval = 0.01
     common = {"plant": plant, "interval": interval, "tolerance": tolerance, "Kbar": Kbar.tolist()}
-    grid = [(r, n) for n in counts for r in ratios]
-    tasks = [{**common, "band": (r * fb / BAND_DECADE, r * fb), "n_intervals": n, "seed": k}
-             for r, n in grid for k in range(int(seeds))]
-    tasks += [{**common, "band": None, "n_intervals": None, "seed": k} for k in range(int(seeds))]
-    results, seconds = run_tasks(atlas_task, tasks, executor, progress=progress, desc="atlas")
     per = int(seeds)
-    cells = [_cell(r, n, (r * fb / BAND_DECADE, r * fb), results[i * per:(i + 1) * per])
-             for i, (r, n) in enumerate(grid)]
-    last = results[len(grid) * per:]
+    # The default cell first: its record length scales the default grid.
+    last, t_default = run_tasks(atlas_task, [{**common, "band": None, "n_intervals": None, "seed": k}
+                                             for k in range(per)], executor, progress=False)
     learned = [x for x in last if x.get("band") is not None]
     band = learned[0]["band"] if learned else None
     n_default = learned[0]["n_intervals"] if learned else None
     default = _cell(None if band is None else band[1] / fb, n_default, band, last)
+    if intervals is None:
+        if n_default is None:
+            raise StudyError("the default settings did not learn on any seed, so the default record length (which "
+                             f"scales the default grid) is unknown; give intervals explicitly ({default['errors']})")
+        counts = tuple(dict.fromkeys(max(1, int(round(f * n_default))) for f in DEFAULT_RECORD_FRACTIONS))
+    else:
+        counts = tuple(int(n) for n in intervals)
+    counts = tuple(sorted(counts))
+    ratios = tuple(sorted(ratios))
+    grid = [(r, n) for n in counts for r in ratios]
+    tasks = [{**common, "band": (r * fb / BAND_DECADE, r * fb), "n_intervals": n, "seed": k}
+             for r, n in grid for k in range(per)]
+    results, seconds = run_tasks(atlas_task, tasks, executor, progress=progress, desc="atlas")
+    seconds += t_default
+    cells = [_cell(r, n, (r * fb / BAND_DECADE, r * fb), results[i * per:(i + 1) * per])
+             for i, (r, n) in enumerate(grid)]
+    if default["band_ratio"] is not None and not (ratios[0] <= default["band_ratio"] <= ratios[-1]
+                                                  and counts[0] <= default["intervals"] <= counts[-1]):
+        notes.append(f"the default settings (band top {default['band_ratio']:.3g} x the fast bandwidth, "
+                     f"{default['intervals']:,} intervals) lie off the grid")
     if learned:
         K_med = np.median(np.array([x["K"] for x in learned]), axis=0)
         refs["default_K_median"] = K_med.tolist()
@@ -225,7 +275,8 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
         refs["default_vs_K_exact"] = None if K_exact is None else _rel(K_med, K_exact)
         refs["default_vs_K_full_slow"] = None if K_full is None else _rel(K_med, K_full)
     return AtlasResult(system=plant.name, band_ratios=ratios, intervals=counts, seeds=per, fast_bandwidth=fb,
-                       tolerance=float(tolerance), cells=cells, default_cell=default, references=refs,
+                       tolerance=float(tolerance), tolerance_rule=rule, notes=notes, cells=cells,
+                       default_cell=default, references=refs,
                        seconds=float(seconds), executor=describe_executor(executor))
 
 
@@ -240,7 +291,9 @@ def _cell(ratio: float | None, n: int | None, band: Any, runs: Sequence[dict[str
     top = max(counts.values())
     majority = max((c for c in counts if counts[c] == top), key=ATLAS_CLASSES.index)
     rels = [x["K_rel"] for x in runs if x.get("K_rel") is not None]
-    first_error = next((x["error"] for x in runs if x.get("error")), None)
+    # The message of the cell's own class when that class is a failure, else the first failure's
+    first_error = next((x["error"] for x in runs if x.get("error") and x.get("class", "error") == majority),
+                       next((x["error"] for x in runs if x.get("error")), None))
     return {"band_ratio": ratio, "band": None if band is None else [float(b) for b in band], "intervals": n,
             "class": majority, "counts": {c: counts.get(c, 0) for c in ATLAS_CLASSES},
             "K_rel_median": float(np.median(rels)) if rels else None,

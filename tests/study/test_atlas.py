@@ -5,8 +5,16 @@ from __future__ import annotations
 
 import pytest
 
+from sptoolbox.errors import AssumptionError
 from sptoolbox.models import load_model
-from sptoolbox.study import ATLAS_CLASSES, DEFAULT_BAND_RATIOS, DEFAULT_INTERVALS, StudyError, atlas, open_executor
+from sptoolbox.study import (
+    ATLAS_CLASSES,
+    DEFAULT_BAND_RATIOS,
+    DEFAULT_RECORD_FRACTIONS,
+    StudyError,
+    atlas,
+    open_executor,
+)
 
 
 @pytest.fixture(scope="module")
@@ -66,16 +74,23 @@ def test_same_atlas_on_processes(plant, small):
     assert other.executor.startswith("processes")
 
 
-def test_the_default_grid(plant):
-    # At least 8 band tops x 6 record lengths (the teaching atlas); one seed keeps the test short
-    assert len(DEFAULT_BAND_RATIOS) >= 8 and len(DEFAULT_INTERVALS) >= 6
+def test_the_default_grid_follows_the_plants_record(plant):
+    # At least 8 band tops x 6 record lengths (the teaching atlas), the record lengths fractions of the plant's own
+    # default record: 50 ... 2,000 on the paper plant, whose defaults are its top row (one seed keeps it short)
+    assert len(DEFAULT_BAND_RATIOS) >= 8 and len(DEFAULT_RECORD_FRACTIONS) >= 6
     assert min(DEFAULT_BAND_RATIOS) <= 0.01 and max(DEFAULT_BAND_RATIOS) >= 3
+    r = atlas(plant, band_ratios=(0.05,), seeds=1)
+    assert r.intervals == (50, 100, 200, 500, 1000, 2000)
+    assert r.notes == [] and r.tolerance_rule.startswith("twice the O(eps) gap")
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"band_ratios": ()}, "band_ratios must be numbers > 0"),
     ({"band_ratios": (0.1, -1.0)}, "band_ratios must be numbers > 0"),
     ({"intervals": (0,)}, "intervals must be integers >= 1"),
+    ({"intervals": (1.5,)}, "intervals must be integers >= 1"),
+    ({"intervals": (True,)}, "intervals must be integers >= 1"),
+    ({"band_ratios": ("x",)}, "band_ratios must be numbers > 0"),
     ({"intervals": (100, 100)}, "must not repeat"),
     ({"seeds": 0}, "seeds must be at least 1"),
 ])
@@ -84,6 +99,27 @@ def test_bad_grids_are_refused(plant, kwargs, message):
         atlas(plant, **kwargs)
 
 
+def test_a_plant_the_learner_cannot_start_on_is_refused_before_any_run(plant):
+    import dataclasses
+
+    import numpy as np
+
+    bad = dataclasses.replace(plant, design=dataclasses.replace(plant.design, K0=np.zeros((1, 2))))
+    if np.max(np.linalg.eigvals(plant.system.slow().A).real) < 0:
+        pytest.skip("the paper plant's slow model is stable without K0")
+    with pytest.raises(AssumptionError):
+        atlas(bad, band_ratios=(0.05,), intervals=(100,), seeds=1)
+
+
 def test_a_network_is_refused():
     with pytest.raises(StudyError, match="network25 is a clustered network"):
         atlas(load_model("network25"))
+
+
+def test_defaults_off_the_grid_are_noted_not_misplaced(plant, tmp_path):
+    r = atlas(plant, band_ratios=(0.5, 1.0), intervals=(100,), seeds=1)
+    assert any("lie off the grid" in n for n in r.notes)
+    pytest.importorskip("matplotlib")
+    from sptoolbox.report import plot_atlas
+
+    assert plot_atlas(r, tmp_path / "a.png").endswith("a.png")
