@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table
+from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table, write_figure_and_json
 
 __all__ = ["register", "OUTPUT_FILES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS"]
 
@@ -101,24 +101,13 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
 
 
 def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], force: bool) -> dict[str, Any]:
-    import json
+    def draw(path: Path) -> str:
+        from ..report import plot_atlas  # (ImportError without matplotlib: a figure_note)
 
-    from ..errors import OutputError
-    from ..models._files import atomic_write_text
+        return plot_atlas(result, path)
 
     paths["json"].parent.mkdir(exist_ok=True)
-    written: dict[str, Any] = {"json": str(paths["json"])}
-    if paths["figure"].exists() and not force:  # it appeared while the atlas ran
-        raise OutputError(f"{paths['figure']}: exists; refusing to overwrite it (pass --force)")
-    try:
-        from ..report import plot_atlas
-
-        written["figure"] = plot_atlas(result, paths["figure"])
-    except ImportError as exc:
-        written["figure"] = None
-        written["figure_note"] = f"figure not written: {exc}"
-    atomic_write_text(paths["json"], json.dumps({**data, "out": written}) + "\n", overwrite=force)
-    return written
+    return write_figure_and_json(data, paths, force, draw, {"json": str(paths["json"])})
 
 
 _SHORT = {"accurate": "ok", "biased": "bias", "not_converged": "conv", "rank_deficient": "rank",

@@ -23,6 +23,7 @@ from ._common import (
     _positive_int,
     print_json,
     print_table,
+    write_figure_and_json,
 )
 
 __all__ = ["register", "DEFAULT_EPS", "OUTPUT_FILES"]
@@ -110,26 +111,15 @@ def _output_paths(out: str, force: bool) -> dict[str, Path]:
 
 
 def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], force: bool) -> dict[str, Any]:
-    import json
+    def draw(path: Path) -> str:
+        from ..report import plot_gap_study  # (ImportError without matplotlib: a figure_note)
 
-    from ..errors import OutputError
-    from ..models._files import atomic_write_text
+        return plot_gap_study(result, path)
 
     paths["csv"].parent.mkdir(exist_ok=True)
     result.to_csv(paths["csv"], overwrite=force)
-    written: dict[str, Any] = {"csv": str(paths["csv"]), "json": str(paths["json"])}
-    if paths["figure"].exists() and not force:  # it appeared while the sweep ran
-        raise OutputError(f"{paths['figure']}: exists; refusing to overwrite it (pass --force)")
-    try:
-        from ..report import plot_gap_study
-
-        written["figure"] = plot_gap_study(result, paths["figure"])
-    except ImportError as exc:
-        written["figure"] = None
-        written["figure_note"] = f"figure not written: {exc}"
-    # Last, so that gap.json is the --json object, "out" included.
-    atomic_write_text(paths["json"], json.dumps({**data, "out": written}) + "\n", overwrite=force)
-    return written
+    # gap.json last (write_figure_and_json), so that it is the --json object, "out" included.
+    return write_figure_and_json(data, paths, force, draw, {"csv": str(paths["csv"]), "json": str(paths["json"])})
 
 
 def _cmd_gap(args: argparse.Namespace) -> int:
