@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table, write_figure_and_json
+from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table
 
 __all__ = ["register", "OUTPUT_FILES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS"]
 
@@ -105,6 +105,8 @@ def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], fo
         from ..report import plot_atlas  # (ImportError without matplotlib: a figure_note)
 
         return plot_atlas(result, path)
+
+    from ._study_outputs import write_figure_and_json
 
     paths["json"].parent.mkdir(exist_ok=True)
     return write_figure_and_json(data, paths, force, draw, {"json": str(paths["json"])})

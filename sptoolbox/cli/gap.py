@@ -23,7 +23,6 @@ from ._common import (
     _positive_int,
     print_json,
     print_table,
-    write_figure_and_json,
 )
 
 __all__ = ["register", "DEFAULT_EPS", "OUTPUT_FILES"]
@@ -115,6 +114,8 @@ def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], fo
         from ..report import plot_gap_study  # (ImportError without matplotlib: a figure_note)
 
         return plot_gap_study(result, path)
+
+    from ._study_outputs import write_figure_and_json
 
     paths["csv"].parent.mkdir(exist_ok=True)
     result.to_csv(paths["csv"], overwrite=force)
