@@ -241,14 +241,7 @@ def within_cluster_shaping(network: Any, gain: float) -> np.ndarray:
     ModelError
         ``gain`` is not a finite number of at least 1, or ``network`` is not a clustered network.
     """
-    try:
-        if isinstance(gain, bool):
-            raise TypeError
-        g = float(gain)
-    except (TypeError, ValueError):
-        raise ModelError(f"within_cluster_gain must be a number >= 1; got {gain!r}") from None
-    if not (np.isfinite(g) and g >= 1.0):
-        raise ModelError(f"within_cluster_gain must be a finite number >= 1; got {gain!r}")
+    g = _option_number("within_cluster_gain", gain, ">= 1", lambda v: v >= 1.0)
     network = getattr(network, "network", network)
     if not hasattr(network, "M"):
         raise ModelError(f"within_cluster_shaping needs a clustered network (or its plant); got "
@@ -346,15 +339,23 @@ def _prepare_network(learner: NetworkOutputLearner) -> Any:
 
 def _coupling_error(name: str, value: Any) -> float:
     """A prior's relative coupling error: a finite number above -1 (a weight scaled by ``1 + error > 0``)."""
+    return _option_number(name, value, "> -1", lambda v: v > -1.0, why=(
+        " (a relative error of the prior's couplings)", f" (1 + {name} scales the couplings)"))
+
+
+def _option_number(name: str, value: Any, bound: str, ok: Any, why: tuple[str, str] = ("", "")) -> float:
+    """A learner option that must be a real number (not a bool) within ``bound``; else one ModelError line.
+
+    ``why`` is appended to the message of a value that is not a number, and of one out of bounds.
+    """
     try:
         if isinstance(value, bool):
             raise TypeError
         v = float(value)
     except (TypeError, ValueError):
-        raise ModelError(f"{name} must be a number > -1 (a relative error of the prior's couplings); got "
-                         f"{value!r}") from None
-    if not (np.isfinite(v) and v > -1.0):
-        raise ModelError(f"{name} must be a finite number > -1 (1 + {name} scales the couplings); got {value!r}")
+        raise ModelError(f"{name} must be a number {bound}{why[0]}; got {value!r}") from None
+    if not (np.isfinite(v) and ok(v)):
+        raise ModelError(f"{name} must be a finite number {bound}{why[1]}; got {value!r}")
     return v
 
 
