@@ -27,6 +27,7 @@ __all__ = [
     "ComputationError",
     "ConvergenceError",
     "SolverError",
+    "NotebookError",
     "SptoolboxWarning",
     "UncertaintyWarning",
     "WeakSeparationWarning",
@@ -94,6 +95,10 @@ class ConvergenceError(ComputationError):
 
 class MissingExtraError(SptoolboxError, ImportError):
     """An optional extra the call needs is not installed (the message names the ``pip install`` line)."""
+
+
+class NotebookError(SptoolboxError, ValueError):
+    """A teaching notebook that cannot be found or served (``sptoolbox teach``): the message names what to pass."""
 
 
 class SolverError(ComputationError):

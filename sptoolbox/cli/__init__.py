@@ -45,7 +45,7 @@ __all__ = [
 
 # The command modules, in the order their commands are listed by --help. Each adds its subcommands with
 # register(subparsers); none imports anything heavy at module level.
-_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "atlas", "reproduce", "import_andes")
+_COMMAND_MODULES = ("reference", "learn", "certify", "bench", "gap", "atlas", "reproduce", "import_andes", "teach")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -2,7 +2,7 @@
 
 The only package that imports matplotlib, and only when a figure is drawn. The figures of the paper's
 Section 7 (and of the scripts in ``examples/``) are the ``figure_*`` functions; ``build_report`` writes the
-report of ``sptoolbox reproduce``.
+report of ``sptoolbox reproduce``. The teaching notebooks of ``sptoolbox teach`` are listed by :func:`notebooks`.
 """
 
 from ._atlas_figures import plot_atlas as plot_atlas
@@ -10,6 +10,9 @@ from ._figures import plot_convergence as plot_convergence
 from ._figures import save_figure as save_figure
 from ._gap_figures import plot_gap_study as plot_gap_study
 from ._noise_figures import plot_noise_study as plot_noise_study
+from ._notebooks import Notebook as Notebook
+from ._notebooks import find_notebook as find_notebook
+from ._notebooks import notebooks as notebooks
 from ._observer_figures import plot_output_feedback as plot_output_feedback
 from ._observer_figures import plot_state_estimates as plot_state_estimates
 from ._paper_figures import closed_loop_response as closed_loop_response
@@ -27,6 +30,7 @@ from ._section7_figures import figure_network_observer_loop as figure_network_ob
 from ._section7_figures import figure_observer_loop as figure_observer_loop
 
 __all__ = [
+    "Notebook",
     "closed_loop_response",
     "figure_cluster_convergence",
     "figure_eps_stability",
@@ -37,7 +41,9 @@ __all__ = [
     "figure_observer_loop",
     "figure_recorded_data",
     "figure_slow_state",
+    "find_notebook",
     "network_initial_state",
+    "notebooks",
     "plot_convergence",
     "plot_atlas",
     "plot_gap_study",

@@ -11,8 +11,11 @@ and their confidence intervals. Nothing heavy is imported until a sweep runs. Se
 from ._atlas import ATLAS_CLASSES as ATLAS_CLASSES
 from ._atlas import DEFAULT_BAND_RATIOS as DEFAULT_BAND_RATIOS
 from ._atlas import DEFAULT_RECORD_FRACTIONS as DEFAULT_RECORD_FRACTIONS
+from ._atlas import AtlasFloor as AtlasFloor
 from ._atlas import AtlasResult as AtlasResult
 from ._atlas import atlas as atlas
+from ._atlas import atlas_floor as atlas_floor
+from ._atlas import classify_run as classify_run
 from ._executors import SerialExecutor as SerialExecutor
 from ._executors import StudyError as StudyError
 from ._executors import describe_executor as describe_executor
@@ -34,6 +37,7 @@ from ._table import write_csv as write_csv
 
 __all__ = [
     "ATLAS_CLASSES",
+    "AtlasFloor",
     "AtlasResult",
     "DEFAULT_BAND_RATIOS",
     "DEFAULT_RECORD_FRACTIONS",
@@ -44,6 +48,8 @@ __all__ = [
     "StudyError",
     "SweepResult",
     "atlas",
+    "atlas_floor",
+    "classify_run",
     "describe_executor",
     "eps_sweep",
     "exploration_length_sweep",

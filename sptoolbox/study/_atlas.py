@@ -31,14 +31,15 @@ import warnings
 from collections import Counter
 from collections.abc import Sequence
 from concurrent.futures import Executor
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..errors import ConvergenceError, RankError
 from ._executors import StudyError, describe_executor, run_tasks
 
-__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS", "AtlasResult", "atlas", "atlas_task"]
+__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS", "AtlasFloor", "AtlasResult", "atlas", "atlas_floor",
+           "atlas_task", "classify_run"]
 
 #: The classes, from best to worst (a tie between seeds goes to the later one).
 ATLAS_CLASSES = ("accurate", "biased", "not_converged", "rank_deficient", "destabilizing", "error")
@@ -51,36 +52,92 @@ DEFAULT_RECORD_FRACTIONS = (0.025, 0.05, 0.1, 0.25, 0.5, 1.0)
 BAND_DECADE = 10.0
 
 
+class AtlasFloor(NamedTuple):
+    """The ``accurate`` floor of the atlas (:func:`atlas_floor`)."""
+
+    #: Relative to ``||Kbar||``: twice the gap ``||K(eps) - Kbar|| / ||Kbar||`` between the exact slow-model gain
+    #: and ``Kbar`` (the size of the ``O(eps)`` terms), or ``eps`` when ``K(eps)`` cannot be computed.
+    tolerance: float
+    #: Which of the two, in words.
+    rule: str
+    #: ``K(eps)``, shape (m, n_slow), or None when it could not be computed.
+    K_exact: np.ndarray | None
+    #: Why ``K(eps)`` could not be computed (first line), or None.
+    error: str | None
+
+
+def atlas_floor(plant: Any) -> AtlasFloor:
+    """The ``accurate`` floor of the atlas for ``plant``, relative to ``||Kbar||`` (see :class:`AtlasFloor`)."""
+    from ..reference import gain_perturbation, slow_lqr
+
+    s, d = plant.system, plant.design
+    Kbar = slow_lqr(s, d.Q, d.R).K
+    try:
+        K_exact = gain_perturbation(s, d.Q, d.R).K_exact
+    except Exception as exc:  # (a plant without a converging exact slow model: the floor falls back to eps)
+        return AtlasFloor(float(s.eps), "eps (the exact slow model K(eps) could not be computed)", None,
+                          _first_line(exc))
+    return AtlasFloor(2.0 * _rel(K_exact, Kbar),
+                      "twice the O(eps) gap ||K(eps) - Kbar|| / ||Kbar|| of the exact slow model", K_exact, None)
+
+
+def classify_run(plant: Any, settings: Any, *, Kbar: Any, tolerance: float) -> dict[str, Any]:
+    """Learn once with the slow-state learner and classify the run as the atlas does.
+
+    Parameters
+    ----------
+    plant : Plant
+        A singularly perturbed or LTI plant.
+    settings : LearningSettings
+        The record, band, seed, ... of the run.
+    Kbar : array_like, shape (m, n_slow)
+        The ideal slow gain the run is judged against.
+    tolerance : float
+        The ``accurate`` floor relative to ``||Kbar||`` (:func:`atlas_floor`).
+
+    Returns
+    -------
+    dict
+        ``class`` (one of :data:`ATLAS_CLASSES`), ``K_rel`` (None when nothing was learned), ``K``, ``band``,
+        ``n_intervals``, ``error`` (the failure's first line, or None) and ``run`` (the
+        :class:`~sptoolbox.experiment.LearningRun`, or None when the learner raised).
+    """
+    from ..errors import SptoolboxError
+    from ..experiment import run_learning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (the class says what a warning would; the study has many runs)
+        try:
+            run = run_learning(plant, "slow", settings)
+        except RankError as exc:
+            return {"class": "rank_deficient", "error": _first_line(exc), "run": None}
+        except ConvergenceError as exc:
+            return {"class": "not_converged", "error": _first_line(exc), "run": None}
+        except SptoolboxError as exc:
+            return {"class": "error", "error": _first_line(exc), "run": None}
+    K = np.asarray(run.learner.K_, dtype=float)
+    K_rel = _rel(K, np.asarray(Kbar, dtype=float))
+    if run.stable is False:
+        cls = "destabilizing"
+    else:
+        cls = "accurate" if K_rel <= tolerance else "biased"
+    return {"class": cls, "K_rel": K_rel, "K": K.tolist(), "band": [float(b) for b in run.settings.band],
+            "n_intervals": int(run.settings.n_intervals), "error": None, "run": run}
+
+
 def atlas_task(plant: Any, band: tuple[float, float] | None, n_intervals: int | None, seed: int,
                interval: float, tolerance: float, Kbar: list[list[float]]) -> dict[str, Any]:
     """One learning run of the atlas, classified (module level: process pools and Dask import it by name).
 
     ``band`` / ``n_intervals`` None: the learner's defaults (the atlas's default cell).
     """
-    from ..errors import SptoolboxError
-    from ..experiment import LearningSettings, run_learning
+    from ..experiment import LearningSettings
 
     settings = LearningSettings(n_intervals=n_intervals, band=band, seed=seed, interval=interval,
                                 uncertainty_blocks=None)  # (judged against the model: no jackknife per run)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # (the class says what a warning would; the study has many runs)
-        try:
-            run = run_learning(plant, "slow", settings)
-        except RankError as exc:
-            return {"class": "rank_deficient", "error": _first_line(exc)}
-        except ConvergenceError as exc:
-            return {"class": "not_converged", "error": _first_line(exc)}
-        except SptoolboxError as exc:
-            return {"class": "error", "error": _first_line(exc)}
-    K = np.asarray(run.learner.K_, dtype=float)
-    ref = np.asarray(Kbar, dtype=float)
-    K_rel = float(np.linalg.norm(K - ref) / np.linalg.norm(ref))
-    if run.stable is False:
-        cls = "destabilizing"
-    else:
-        cls = "accurate" if K_rel <= tolerance else "biased"
-    return {"class": cls, "K_rel": K_rel, "K": K.tolist(), "band": [float(b) for b in run.settings.band],
-            "n_intervals": int(run.settings.n_intervals), "error": None}
+    out = classify_run(plant, settings, Kbar=Kbar, tolerance=tolerance)
+    out.pop("run")  # (results cross process boundaries: the summary only)
+    return out
 
 
 def _first_line(exc: BaseException) -> str:
@@ -185,7 +242,7 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     """
     from ..experiment import LearningSettings
     from ..experiment._registry import learner_spec
-    from ..reference import full_lqr, gain_perturbation, slow_lqr
+    from ..reference import full_lqr, slow_lqr
 
     if hasattr(plant, "network"):
         raise StudyError(f"atlas takes a singularly perturbed or LTI plant (Algorithm 1); {plant.name} is a "
@@ -212,17 +269,12 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     Kbar = slow_lqr(s, d.Q, d.R).K
     refs: dict[str, Any] = {"Kbar": Kbar.tolist()}
     notes: list[str] = []
-    try:
-        K_exact = gain_perturbation(s, d.Q, d.R).K_exact
+    tolerance, rule, K_exact, floor_error = atlas_floor(plant)
+    if K_exact is not None:
         refs.update(K_exact=K_exact.tolist(), K_exact_rel=_rel(K_exact, Kbar))
-        tolerance = 2.0 * refs["K_exact_rel"]
-        rule = "twice the O(eps) gap ||K(eps) - Kbar|| / ||Kbar|| of the exact slow model"
-    except Exception as exc:  # (a plant without a converging exact slow model: the floor falls back to eps)
-        K_exact = None
-        refs.update(K_exact=None, K_exact_rel=None, K_exact_error=_first_line(exc))
-        tolerance = float(s.eps)
-        rule = "eps (the exact slow model K(eps) could not be computed)"
-        notes.append(f"the floor fell back to eps = {s.eps:.3g}: {_first_line(exc)}")
+    else:
+        refs.update(K_exact=None, K_exact_rel=None, K_exact_error=floor_error)
+        notes.append(f"the floor fell back to eps = {s.eps:.3g}: {floor_error}")
     try:
         from ..reference import slow_gain_cost
 
