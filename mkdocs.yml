@@ -93,6 +93,7 @@ nav:
       - Output feedback: output.md
       - Gap studies and Dask: gap.md
       - "Failure-mode atlas": atlas.md
+      - Teaching: teaching.md
       - Reliability: reliability.md
       - Examples: examples.md
       - Reproducing the paper: reproduce.md

@@ -12,6 +12,7 @@ from . import chow_kokotovic as chow_kokotovic  # noqa: F401  (registers the Sec
 from . import gap as gap  # noqa: F401  (registers the gap-study case)
 from . import large_networks as large_networks  # noqa: F401  (registers the 1,000-agent cases)
 from . import networks as networks  # noqa: F401  (registers the network cases)
+from . import notebooks as notebooks  # noqa: F401  (registers the teaching-notebook cases)
 from . import output_feedback as output_feedback  # noqa: F401  (registers the Section 7.3 output-feedback case)
 from . import power as power  # noqa: F401  (registers the ANDES grid cases)
 from . import real_plants as real_plants  # noqa: F401  (registers the power-system cases of examples/plants)

@@ -852,11 +852,87 @@ def _atlas():
         "K_exact_rel": pct2(refs["K_exact_rel"]),
         "K_full_slow_rel": pct2(refs["K_full_slow_rel"]),
         "default_vs_K_exact": pct2(refs["default_vs_K_exact"]),
+        "K_low_rel": pct2(refs["K_low_frequency_rel"]),
+        "default_vs_K_low": pct2(refs["default_vs_K_low_frequency"]),
+        "default_vs_K_full_slow": pct2(refs["default_vs_K_full_slow"]),
         "cell_0_5_2000": pct2(at[(0.5, 2000)]["K_rel_median"]),
         "cell_1_2000": pct2(at[(1.0, 2000)]["K_rel_median"]),
         "cell_0_05_100": pct2(at[(0.05, 100)]["K_rel_median"]),
         "cell_0_05_100_class": at[(0.05, 100)]["class"],
     }
+
+
+@group("teaching")
+def _teaching():
+    """The exercises of docs/teaching.md: the minimum learning time on network25 (central design), eps* of the
+    certificates notebook's 1 + 1 plant against the gain's scale, the notebooks' default cells."""
+    import re
+
+    from sptoolbox.certify import eps_star
+    from sptoolbox.errors import RankError
+    from sptoolbox.experiment import LearningSettings, run_network_learning
+    from sptoolbox.models import SingularlyPerturbedSystem, load_model
+    from sptoolbox.reference import slow_lqr
+
+    net = load_model("network25")
+    out = {}
+    for key, n, band in (("default_75", 75, None), ("fast_75", 75, (10.0, 100.0)), ("fast_40", 40, (10.0, 100.0))):
+        try:
+            run = run_network_learning(net, "central", LearningSettings(n_intervals=n, band=band,
+                                                                         uncertainty_blocks=None))
+            out[f"{key}_result"] = f"{pct2(run.K_rel_gap)} from Kbar"
+        except RankError as exc:
+            rank = re.search(r"numerical rank (\d+) of the (\d+)", str(exc))
+            out[f"{key}_result"] = f"rank {rank.group(1)} of {rank.group(2)}"
+        if band is None:
+            band = run_network_learning(net, "central", LearningSettings(uncertainty_blocks=None)).settings.band
+            out["default_band"] = f"{band[0]:.2g} to {band[1]:.3g} rad/s"
+    out["fast_bandwidth"] = f"{net.network.fast_bandwidth:.3g} rad/s"
+
+    def m(v):
+        return np.array([[float(v)]])
+
+    one = SingularlyPerturbedSystem(A11=m(3), A12=m(2), A21=m(2), A22=m(-1), B1=m(0), B2=m(2), eps=0.1)
+    Kbar = slow_lqr(one, np.eye(1), np.eye(1)).K
+    out["one_Kbar"] = f"{Kbar.item():.4f}"
+    stars = {c: eps_star(one, c * Kbar).value for c in (0.5, 1.0, 2.0, 5.0)}
+    out["one_eps_star_scales"] = ", ".join(f"{v:.4g}" for v in stars.values())
+    out["one_eps_star_scale_0_4"] = f"{eps_star(one, 0.4 * Kbar).value:g}"
+    # Notebook 2 with the band moved to 50 rad/s (the screenshot of docs/teaching.md), seed 0
+    from sptoolbox.study import atlas_floor, classify_run
+
+    plant = load_model("chow-kokotovic")
+    d = plant.design
+    cell = classify_run(plant, LearningSettings(band=(5.0, 50.0), uncertainty_blocks=None),
+                        Kbar=slow_lqr(plant.system, d.Q, d.R).K, tolerance=atlas_floor(plant).tolerance)
+    out["band_50_class"] = cell["class"]
+    out["band_50_K_rel"] = pct2(cell["K_rel"])
+    return out
+
+
+@group("notebooks_time", machine=True)
+def _notebooks_time():
+    """Each teaching notebook run as a script in quick mode (python FILE, SPTOOLBOX_QUICK=1): median of 3."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, SPTOOLBOX_QUICK="1", MPLBACKEND="Agg", PYTHONPATH=str(root))
+    out, worst = {}, 0.0
+    for path in sorted((root / "examples" / "notebooks").glob("[0-9]*.py")):
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, str(path)], env=env, check=True, capture_output=True)
+            times.append(time.perf_counter() - t0)
+        med = float(np.median(times))
+        worst = max(worst, med)
+        out[f"nb{path.stem[:2]}"] = f"{med:.1f} s"
+    out["max"] = f"{worst:.1f} s"
+    out["load"] = f"{os.getloadavg()[0]:.1f}"
+    return out
 
 
 @group("table_2_seeds")

@@ -6,6 +6,7 @@ _measured:
 atlas:
   K_exact_rel: 0.46 %
   K_full_slow_rel: 0.52 %
+  K_low_rel: 0.15 %
   accurate_top_max: '0.1'
   cell_0_05_100: 6.7 %
   cell_0_05_100_class: biased
@@ -14,6 +15,8 @@ atlas:
   default_K_rel: 0.17 %
   default_class: accurate
   default_vs_K_exact: 0.29 %
+  default_vs_K_full_slow: 0.35 %
+  default_vs_K_low: 0.031 %
   fast_bandwidth: 46.5 rad/s
   n_accurate: '13'
   n_biased: '35'
@@ -254,6 +257,14 @@ network25:
   structured_K_c3: '3.037'
   structured_K_c4: '3.038'
   structured_K_range: 2.97-3.04
+notebooks_time:
+  nb01: 2.8 s
+  nb02: 3.1 s
+  nb03: 4.2 s
+  nb04: 5.5 s
+  nb05: 3.5 s
+  load: '0.9'
+  max: 5.5 s
 output:
   K: '[3.1439, 1.9939]'
   K_rel: 0.50 %
@@ -592,3 +603,14 @@ table_2_seeds:
   learned: 4 of 5
   learned_seeds: 0, 1, 2, 3
   stable_loops: 4 of 4
+teaching:
+  band_50_K_rel: 17 %
+  band_50_class: biased
+  default_75_result: rank 18 of 40
+  default_band: 0.091 to 6.28 rad/s
+  fast_40_result: rank 39 of 40
+  fast_75_result: 0.054 % from Kbar
+  fast_bandwidth: 18.2 rad/s
+  one_Kbar: '3.7656'
+  one_eps_star_scale_0_4: '0'
+  one_eps_star_scales: 0.3333, 0.3333, 0.3333, 0.3333

@@ -141,7 +141,8 @@ def _print_text(result: Any, data: dict[str, Any]) -> None:
     rows = [("default settings", "-" if d["band_ratio"] is None else
              f"band top {d['band_ratio']:.3g} x fb, {d['intervals']:,} intervals: {d['class']}"
              + ("" if d["K_rel_median"] is None else f", {100 * d['K_rel_median']:.2g} % from Kbar"))]
-    for key, label in (("K_exact", "K(eps), exact slow model"), ("K_full_slow", "full LQR, slow columns")):
+    for key, label in (("K_exact", "K(eps), exact slow model"), ("K_full_slow", "full LQR, slow columns"),
+                       ("K_low_frequency", "low-frequency slow model")):
         rel, vs = refs.get(f"{key}_rel"), refs.get(f"default_vs_{key}")
         if rel is not None:
             rows.append((label, f"{100 * rel:.2g} % from Kbar"

@@ -10,6 +10,8 @@ from ._designs import GainPerturbation as GainPerturbation
 from ._designs import composite_control as composite_control
 from ._designs import full_lqr as full_lqr
 from ._designs import gain_perturbation as gain_perturbation
+from ._designs import low_frequency_gain as low_frequency_gain
+from ._designs import low_frequency_slow_model as low_frequency_slow_model
 from ._designs import slow_lqr as slow_lqr
 from ._lqr import LQRSolution as LQRSolution
 from ._lqr import lqr as lqr
@@ -60,6 +62,8 @@ __all__ = [
     "lti_gain_cost",
     "network_reference_summary",
     "gain_perturbation",
+    "low_frequency_gain",
+    "low_frequency_slow_model",
     "lqr",
     "reduced_closed_loop",
     "reduced_gain_cost",

@@ -19,6 +19,8 @@ __all__ = [
     "composite_control",
     "GainPerturbation",
     "gain_perturbation",
+    "low_frequency_slow_model",
+    "low_frequency_gain",
 ]
 
 
@@ -209,3 +211,56 @@ def gain_perturbation(system: SingularlyPerturbedSystem, Q: Any, R: Any) -> Gain
     dK = np.linalg.solve(R_, dB.T @ Pbar + slow.B.T @ dP)
     K_exact = lqr(exact.A, exact.B, Q_, R_, name="the exact slow model (As(eps), Bs(eps))").K
     return GainPerturbation(dK=dK, dP=dP, dA=dA, dB=dB, K_exact=K_exact)
+
+
+def low_frequency_slow_model(system: SingularlyPerturbedSystem) -> Any:
+    """The slow model that the slow state of the full plant obeys at frequencies far below the fast modes.
+
+    A slow-state learner fits the measured ``y`` and ``u``, not the exact slow subsystem of Chang's decoupling,
+    whose state mixes ``y`` with the fast states. Solving ``eps z' = A21 y + A22 z + B2 u`` for ``z`` gives
+    ``z = zbar + eps A22^-1 z'`` with the quasi-steady state ``zbar = -A22^-1 (A21 y + B2 u)``; to first order,
+    ``z' = -A22^-1 (A21 y' + B2 u')``. Dropping the input-rate term (of size ``eps omega`` for an exploration of
+    frequency ``omega``), the slow state obeys
+
+    ``M y' = As y + Bs u``,  ``M = I + eps A12 A22^-2 A21``,
+
+    which is the reduced model ``(As, Bs)`` at ``omega = 0`` (where ``z = zbar`` exactly) and differs from it by
+    ``O(eps)`` otherwise. See docs/atlas.md#why-the-learned-gain-is-not-keps.
+
+    Parameters
+    ----------
+    system : SingularlyPerturbedSystem
+
+    Returns
+    -------
+    LTISystem
+        ``(M^-1 As, M^-1 Bs)``, shape (r, r) and (r, m).
+
+    Raises
+    ------
+    AssumptionError
+        ``M`` is singular (eps far too large for a first-order expansion).
+    """
+    from ..errors import AssumptionError
+    from ..models import LTISystem
+
+    slow = system.slow()
+    iA22 = np.linalg.inv(system.A22)
+    M = np.eye(system.n_slow) + system.eps * system.A12 @ iA22 @ iA22 @ system.A21
+    if np.linalg.cond(M) > 1e12:
+        raise AssumptionError(f"the low-frequency slow model needs I + eps A12 A22^-2 A21 invertible; it is singular "
+                              f"(condition {np.linalg.cond(M):.3g}) at eps = {system.eps:g}: eps is far too large for "
+                              "a first-order expansion")
+    return LTISystem(A=np.linalg.solve(M, slow.A), B=np.linalg.solve(M, slow.B))
+
+
+def low_frequency_gain(system: SingularlyPerturbedSystem, Q: Any, R: Any) -> np.ndarray:
+    """LQR gain of :func:`low_frequency_slow_model` with the slow-state weights ``Q``, ``R``: shape (m, r).
+
+    The gain a slow-state learner converges to when its exploration stays far below the fast modes, to first
+    order in eps (the atlas compares the learned gain with it, with ``Kbar`` and with ``K(eps)``).
+    """
+    R_ = weight_matrix(R, system.n_inputs, "R", definite=True)
+    Q_ = weight_matrix(Q, system.n_slow, "Q", definite=False)
+    model = low_frequency_slow_model(system)
+    return lqr(model.A, model.B, Q_, R_, name="the low-frequency slow model").K

@@ -38,8 +38,8 @@ import numpy as np
 from ..errors import ConvergenceError, RankError
 from ._executors import StudyError, describe_executor, run_tasks
 
-__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS", "AtlasFloor", "AtlasResult", "atlas", "atlas_floor",
-           "atlas_task", "classify_run"]
+__all__ = ["ATLAS_CLASSES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS", "AtlasFloor", "AtlasResult", "atlas",
+           "atlas_floor", "atlas_task", "classify_run"]
 
 #: The classes, from best to worst (a tie between seeds goes to the later one).
 ATLAS_CLASSES = ("accurate", "biased", "not_converged", "rank_deficient", "destabilizing", "error")
@@ -172,8 +172,10 @@ class AtlasResult:
     default_cell : dict
         The same for the learner's default settings, with the ``band_ratio`` and ``intervals`` they resolve to.
     references : dict
-        ``Kbar``, ``K_exact`` (``K(eps)``), ``K_full_slow`` (the full LQR gain's slow columns), their gaps to
-        ``Kbar`` (``*_rel``), and ``default_K_median``'s gaps to each (``default_vs_*``).
+        ``Kbar``, ``K_exact`` (``K(eps)``), ``K_full_slow`` (the full LQR gain's slow columns),
+        ``K_low_frequency`` (:func:`~sptoolbox.reference.low_frequency_gain`: the gain the learner tends to when
+        its band is far below the fast modes), their gaps to ``Kbar`` (``*_rel``), and ``default_K_median``'s gaps
+        to each (``default_vs_*``).
     seconds : float
     executor : str
     """
@@ -242,7 +244,7 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     """
     from ..experiment import LearningSettings
     from ..experiment._registry import learner_spec
-    from ..reference import full_lqr, slow_lqr
+    from ..reference import full_lqr, low_frequency_gain, slow_lqr
 
     if hasattr(plant, "network"):
         raise StudyError(f"atlas takes a singularly perturbed or LTI plant (Algorithm 1); {plant.name} is a "
@@ -285,6 +287,12 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     except Exception:  # (the cost check is a courtesy; the cells' own verdicts stand)
         pass
     try:
+        K_low = low_frequency_gain(s, d.Q, d.R)
+        refs.update(K_low_frequency=K_low.tolist(), K_low_frequency_rel=_rel(K_low, Kbar))
+    except Exception as exc:  # (eps far too large for the first-order model)
+        K_low = None
+        refs.update(K_low_frequency=None, K_low_frequency_rel=None, K_low_frequency_error=_first_line(exc))
+    try:
         K_full = full_lqr(s, d.Q_full, d.R_full).K[:, : s.n_slow]
         refs.update(K_full_slow=K_full.tolist(), K_full_slow_rel=_rel(K_full, Kbar))
     except Exception as exc:
@@ -326,6 +334,7 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
         refs["default_vs_Kbar"] = _rel(K_med, Kbar)
         refs["default_vs_K_exact"] = None if K_exact is None else _rel(K_med, K_exact)
         refs["default_vs_K_full_slow"] = None if K_full is None else _rel(K_med, K_full)
+        refs["default_vs_K_low_frequency"] = None if K_low is None else _rel(K_med, K_low)
     return AtlasResult(system=plant.name, band_ratios=ratios, intervals=counts, seeds=per, fast_bandwidth=fb,
                        tolerance=float(tolerance), tolerance_rule=rule, notes=notes, cells=cells,
                        default_cell=default, references=refs,
