@@ -920,17 +920,14 @@ def _notebooks_time():
 
     root = Path(__file__).resolve().parents[2]
     env = dict(os.environ, SPTOOLBOX_QUICK="1", MPLBACKEND="Agg", PYTHONPATH=str(root))
-    out, worst = {}, 0.0
+    out = {}
     for path in sorted((root / "examples" / "notebooks").glob("[0-9]*.py")):
         times = []
         for _ in range(3):
             t0 = time.perf_counter()
             subprocess.run([sys.executable, str(path)], env=env, check=True, capture_output=True)
             times.append(time.perf_counter() - t0)
-        med = float(np.median(times))
-        worst = max(worst, med)
-        out[f"nb{path.stem[:2]}"] = f"{med:.1f} s"
-    out["max"] = f"{worst:.1f} s"
+        out[f"nb{path.stem[:2]}"] = f"{float(np.median(times)):.1f} s"
     out["load"] = f"{os.getloadavg()[0]:.1f}"
     return out
 

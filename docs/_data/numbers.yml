@@ -264,7 +264,6 @@ notebooks_time:
   nb04: 5.5 s
   nb05: 3.5 s
   load: '0.9'
-  max: 5.5 s
 output:
   K: '[3.1439, 1.9939]'
   K_rel: 0.50 %
