@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import html
+import json
 import math
 import os
 import platform
@@ -33,6 +34,9 @@ __all__ = ["Row", "Section7", "run_section_7", "comparison_rows", "write_report"
 
 #: Files every report directory holds (a directory with one of them counts as a previous report).
 REPORT_FILES = ("report.md", "report.html")
+#: The list of the files a report consists of, written with it: ``--force`` replaces a folder only when it holds
+#: nothing else (a report from before the manifest: only the two pages and ``figures/*.png``).
+MANIFEST = ".sptoolbox-report.json"
 _PROGRESS = Callable[[str], None]
 
 
@@ -415,23 +419,56 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
         The directory cannot be used (a bad-input error: exit status 2 on the command line).
     """
     path = Path(out)
+    if path.is_symlink():
+        raise DataError(f"{path} is a symbolic link; give the folder it points to, or another --out")
     if path.exists() and not path.is_dir():
         raise DataError(f"{path} exists and is not a directory; choose another --out")
     if path.is_dir() and any(path.iterdir()):
         if not any((path / f).exists() for f in REPORT_FILES):
             raise DataError(f"{path} is a non-empty directory without a report (report.md); refusing to replace it "
                             "even with --force: choose another --out")
-        # The whole folder is replaced, so it may hold nothing but what a report consists of.
-        others = sorted(p.name for p in path.iterdir() if p.name not in REPORT_FILES + ("figures",))
+        # The whole folder is replaced, so it may hold nothing but what the report wrote.
+        others = _not_report_files(path)
         if others:
             raise DataError(f"{path} holds a report and other files ({', '.join(others[:3])}"
                             f"{', ...' if len(others) > 3 else ''}); refusing to replace it even with --force: "
                             "move them or choose another --out")
         if not force:
             raise DataError(f"{path} already holds a report; use --force to replace it")
-    if not path.resolve().parent.is_dir():
+    parent = path.resolve().parent
+    if not parent.is_dir():
         raise DataError(f"the parent folder of {path} does not exist")
+    cwd = Path.cwd().resolve()
+    if path.exists() and (path.resolve() == cwd or path.resolve() in cwd.parents):
+        raise DataError(f"{path} is the current folder (or holds it), which cannot be replaced; give a subfolder "
+                        "as --out")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise DataError(f"cannot write in {parent} (the folder that will hold {path.name}); choose another --out")
     return path
+
+
+def _not_report_files(path: Path) -> list[str]:
+    """What ``path`` holds beyond the report's own files (relative paths; folders end with ``/``)."""
+    try:
+        listed = set(json.loads((path / MANIFEST).read_text(encoding="utf-8"))["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        listed = None  # (no manifest: a report from before it, or not a report of ours)
+    others = []
+    for p in sorted(path.rglob("*")):
+        rel = p.relative_to(path).as_posix()
+        if rel == MANIFEST or (p.is_dir() and not p.is_symlink() and rel == "figures"):
+            continue
+        if p.is_symlink() or not (p.is_file() or p.is_dir()):
+            others.append(rel)
+        elif p.is_dir():
+            others.append(rel + "/")
+        elif listed is not None:
+            if rel not in listed:
+                others.append(rel)
+        elif not (rel in REPORT_FILES or (rel.startswith("figures/") and rel.count("/") == 1
+                                          and rel.endswith(".png"))):
+            others.append(rel)
+    return others
 
 
 def write_report(result: Section7, out: str | os.PathLike[str], *, force: bool = False) -> dict[str, Any]:
@@ -468,12 +505,15 @@ def write_report(result: Section7, out: str | os.PathLike[str], *, force: bool =
         blocks = _blocks(result, rows, figures)
         (tmp / "report.md").write_text(render_markdown(blocks), encoding="utf-8")
         (tmp / "report.html").write_text(render_html(blocks), encoding="utf-8")
+        written = sorted(p.relative_to(tmp).as_posix() for p in tmp.rglob("*") if p.is_file())
+        (tmp / MANIFEST).write_text(json.dumps({"written_by": "sptoolbox reproduce", "files": written}, indent=1)
+                                    + "\n", encoding="utf-8")
         check_output_dir(path, force=force)  # nothing appeared meanwhile that we would clobber
         _move_into_place(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    files = sorted(str(p.relative_to(path)) for p in path.rglob("*") if p.is_file())
+    files = sorted(str(p.relative_to(path)) for p in path.rglob("*") if p.is_file() and p.name != MANIFEST)
     return {"out": str(path), "files": files, "rows": [dataclasses.asdict(r) for r in rows],
             "skipped": dict(result.skipped), "quick": result.quick,
             "seconds": {k: float(v) for k, v in result.seconds.items()}}

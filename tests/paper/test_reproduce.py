@@ -3,6 +3,8 @@ atomic writes, Table 2 when the output-feedback module provides it, Markdown/HTM
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from sptoolbox import paper
@@ -163,3 +165,73 @@ def test_rendering_escapes():
     assert "<h1>a &lt;b&gt; &amp; c</h1>" in page
     assert "<code>x | y</code>" in page and "<strong>bold</strong>" in page
     assert "<td>&lt;1&gt;</td>" in page and 'alt="cap &quot;x&quot;"' in page
+
+
+# --------------------------------------------------------------------------- --force replaces only a report
+def _write_fake_report(out, monkeypatch, force=False):
+    def draw(result, folder):
+        (folder / "fig2_convergence.png").write_bytes(b"\x89PNG fake")
+        return []
+
+    monkeypatch.setattr(rp, "draw_figures", draw)
+    monkeypatch.setattr(rp, "comparison_rows", lambda result: [])
+    return rp.write_report(_fake_result(), out, force=force)
+
+
+def test_force_never_deletes_user_files_inside_figures(tmp_path):
+    # The data loss a campaign found: report.md beside figures/precious.csv and figures/thesis/chapter1.tex
+    out = tmp_path / "r"
+    (out / "figures" / "thesis").mkdir(parents=True)
+    (out / "report.md").write_text("old report")
+    (out / "figures" / "precious.csv").write_text("1,2,3")
+    (out / "figures" / "thesis" / "chapter1.tex").write_text("\\chapter{One}")
+    with pytest.raises(DataError, match=r"holds a report and other files \(figures/precious.csv, figures/thesis/"):
+        rp.check_output_dir(out, force=True)
+    assert (out / "figures" / "precious.csv").read_text() == "1,2,3"
+    assert (out / "figures" / "thesis" / "chapter1.tex").is_file()
+
+
+def test_a_report_with_its_manifest_is_replaced_and_one_with_a_user_file_is_not(tmp_path, monkeypatch):
+    out = tmp_path / "r"
+    first = _write_fake_report(out, monkeypatch)
+    assert (out / rp.MANIFEST).is_file() and rp.MANIFEST not in first["files"]
+    assert "figures/fig2_convergence.png" in first["files"]
+    _write_fake_report(out, monkeypatch, force=True)  # our own files only: replaced
+    (out / "figures" / "notes.png").write_bytes(b"mine")  # a user's file, even with a report's suffix
+    with pytest.raises(DataError, match=r"other files \(figures/notes.png\)"):
+        _write_fake_report(out, monkeypatch, force=True)
+    assert (out / "figures" / "notes.png").read_bytes() == b"mine"
+
+
+def test_a_report_from_before_the_manifest_is_still_replaced(tmp_path):
+    out = tmp_path / "r"
+    (out / "figures").mkdir(parents=True)
+    (out / "report.md").write_text("old")
+    (out / "report.html").write_text("old")
+    (out / "figures" / "fig3_slow_state.png").write_bytes(b"png")
+    assert rp.check_output_dir(out, force=True) == out
+
+
+def test_a_symlink_and_the_current_folder_are_refused_before_computing(tmp_path, monkeypatch):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    with pytest.raises(DataError, match="is a symbolic link"):
+        rp.check_output_dir(tmp_path / "link", force=True)
+    monkeypatch.chdir(real)
+    (real / "report.md").write_text("old")
+    with pytest.raises(DataError, match="is the current folder"):
+        rp.check_output_dir(".", force=True)
+
+
+def test_a_read_only_parent_is_refused_before_computing(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("running as a user who can write anywhere (root)")
+        with pytest.raises(DataError, match="cannot write in"):
+            rp.check_output_dir(locked / "report", force=False)
+    finally:
+        locked.chmod(0o755)
