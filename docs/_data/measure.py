@@ -160,6 +160,7 @@ def _paper_plant() -> dict[str, str]:
         "Kbar_decay_eig": f"{-cert.max_real_eig:.4f}",
         "Kbar_khalil": f"{cert.eps_khalil:.5g}",
         "Kbar_J_bound": f"{cert.J_bound:.5f}",
+        "Kbar_J_bound_uniform": f"{cert.J_bound_uniform:.6g}",
         "paper_K_dist": f"{dist:.2f}",
         "paper_K_q_low": f"{q_sizing(plant, learning_error=dist).q_low:.3f}",
         "dK": vec(clean(gp.dK), 4),

@@ -258,12 +258,12 @@ network25:
   structured_K_c4: '3.038'
   structured_K_range: 2.97-3.04
 notebooks_time:
+  load: '0.9'
   nb01: 2.8 s
   nb02: 3.1 s
   nb03: 4.2 s
   nb04: 5.5 s
   nb05: 3.5 s
-  load: '0.9'
 output:
   K: '[3.1439, 1.9939]'
   K_rel: 0.50 %
@@ -361,6 +361,7 @@ paper_plant:
   K_exact_gap: '[0.0000, 0.0171]'
   Kbar5: '[3.16228, 1.99620]'
   Kbar_J_bound: '7.78675'
+  Kbar_J_bound_uniform: '3692.54'
   Kbar_cli: '[[3.1623, 1.9962]]'
   Kbar_cost_full: '7.7845'
   Kbar_cost_full5: '7.78446'
@@ -477,7 +478,7 @@ rank:
   band30: '387'
   band5: '97'
 real_plant:
-  cert_J: 4.66617  (guaranteed <= 5.68267 for eps' in (0, 0.464681])
+  cert_J: 4.66617  (guaranteed <= 5.68267 at eps = 0.464681)
   cert_decay: 0.244 certified (eigenvalue bound 0.24424)
   cert_eps_bar: 1000  (proven for all eps in (0, 1000])
   cert_eps_star: inf  (Hurwitz for every eps > 0)

@@ -55,8 +55,9 @@ class Certificate:
     eps_star_result : EpsStar
     eps_bar_result : EpsBar or None
     cost_bound_result : CostBound or None
-        Minimized bound at ``eps``, valid for every eps' in (0, eps] (or in (a, eps] when eps lies on a
-        later piece [a, b] of the eps_bar cover).
+        Minimized bound at ``eps``: ``J(x0; eps) <= value`` at this eps only. Its Lyapunov certificate holds for
+        every eps' in (0, eps] (or (a, eps] on a later piece [a, b] of the eps_bar cover), with a bound
+        ``x0' E_eps' P_eps' x0`` that depends on eps'; the uniform bound is ``cost_bound_interval_result``.
     cost_bound_interval_result : CostBound or None
         Sup of the bound over (0, eps_bar_lmi] (minimized on each piece of the cover).
     khalil : KhalilBound
@@ -138,8 +139,14 @@ class Certificate:
 
     @property
     def J_bound(self) -> float | None:
-        """Guaranteed-cost bound at ``eps`` (LMI on (0, eps])."""
+        """Guaranteed-cost bound at ``eps`` (at this eps only; the uniform one is :attr:`J_bound_uniform`)."""
         return None if self.cost_bound_result is None else self.cost_bound_result.value
+
+    @property
+    def J_bound_uniform(self) -> float | None:
+        """A cost bound that holds for every eps' in (0, eps_bar_lmi] at once (the sup over the cover)."""
+        cbi = self.cost_bound_interval_result
+        return None if cbi is None else cbi.value
 
     @property
     def eps_khalil(self) -> float | None:
@@ -223,6 +230,18 @@ class Certificate:
                     "verified": bool(cb.check.get("verified")),
                 }
             )
+        cbi = self.cost_bound_interval_result
+        if cbi is not None and cbi.value is not None and eb is not None and eb.value is not None:
+            out.append(
+                {
+                    "claim": f"J(x0; eps') <= {cbi.value:.6g} for every eps' in (0, {eb.value:.6g}] (the sup of the "
+                    "guaranteed-cost bound over the eps_bar cover)",
+                    "eps_range": [0.0, eb.value],
+                    "method": "lmi-guaranteed-cost-sup",
+                    "margin": f"strict inequalities with margin {self.margin:g} * max(1, ||W||)",
+                    "verified": bool(cbi.check.get("verified", cbi.status == "optimal")),
+                }
+            )
         kb = self.khalil
         if kb.value is not None:
             out.append(
@@ -290,6 +309,9 @@ class Certificate:
             "eps_bar_fraction_of_eps_star": frac,
             "J_bound": None if cb is None else cb.value,
             "J_bound_status": "skipped" if cb is None else cb.status,
+            "J_bound_eps": None if cb is None else self.eps,
+            "J_bound_certificate_interval": None if cb is None else [cb.lower, cb.interval],
+            # (deprecated name of J_bound_certificate_interval, kept for one release: J_bound itself holds at eps)
             "J_bound_interval": None if cb is None else [cb.lower, cb.interval],
             "J_bound_sup_on_eps_bar": None if cbi is None else cbi.value,
             "J_bound_sup_status": "skipped" if cbi is None else cbi.status,
@@ -359,8 +381,15 @@ class Certificate:
                 f"  eps_bar (LMI)     {fmt(eb.value)}  (proven for all eps in (0, {fmt(eb.value)}]{frac}{pieces})"
             )
         lines.append(f"  Khalil bound      {fmt(self.khalil.value)}  (conservative)")
-        jb = self.J_bound
-        bound = f"  (guaranteed <= {fmt(jb, 6)} for eps' in (0, {self.eps:g}])" if jb is not None else ""
+        jb, ju = self.J_bound, self.J_bound_uniform
+        bound = ""
+        if jb is not None:
+            # The bound at eps holds at eps only (it is x0' E_eps' P_eps' x0, a function of eps'); the uniform
+            # statement is the sup over the eps_bar cover.
+            bound = f"  (guaranteed <= {fmt(jb, 6)} at eps = {self.eps:g}"
+            if ju is not None and eb is not None and eb.value is not None:
+                bound += f"; <= {fmt(ju, 6)} for every eps' in (0, {fmt(eb.value)}]"
+            bound += ")"
         lines.append(f"  J on full plant   {fmt(self.J_on_full, 6)}{bound}")
         if self.J_slow is not None:
             lines.append(f"  vs Jbar           {fmt(self.J_slow, 6)}  ({_pct(self.suboptimality_vs_Jbar)})")
