@@ -126,5 +126,12 @@ def _(mo):
     return
 
 
+@app.cell
+def _(eps, mo, s, slow_gap):
+    if mo.app_meta().mode == "script":  # (python FILE: say what was computed)
+        print(f"eps = {eps.value:g}: fast bandwidth {s.fast_bandwidth:.3g} rad/s, max |y - y_s| = {slow_gap:.3g}")
+    return
+
+
 if __name__ == "__main__":
     app.run()

@@ -55,7 +55,7 @@ def _(mo):
     intervals = mo.ui.slider(steps=[20, 50, 100, 200, 500, 1000, 2000, 4000], value=2000,
                              label="record length (intervals of 0.01 s)", show_value=True)
     discard = mo.ui.dropdown(options=["auto", "0", "0.05", "0.2", "0.5"], value="auto", label="discard [s]")
-    seed = mo.ui.number(start=0, stop=99, step=1, value=0, label="exploration seed")
+    seed = mo.ui.slider(0, 19, value=0, label="exploration seed", show_value=True)
     mo.vstack([mo.hstack([eps, band_top], justify="start"), mo.hstack([intervals, discard, seed], justify="start")])
     return band_top, discard, eps, intervals, seed
 
@@ -140,7 +140,19 @@ def _(mo):
     * **The boundary layer.** At 100 intervals set the discard to 0: the fast transient at the start stays in the
       data, and the learned gain is 144 % off and *destabilizes* the full plant.
     * **Seeds.** At $\varepsilon = 0.1$ try seeds 0-19: 19 are accurate, one is not.
+    * **The floor moves with $\varepsilon$.** "Accurate" means within twice this plant's $O(\varepsilon)$ gap
+      between $K(\varepsilon)$ and $\bar K$: 0.9 % at $\varepsilon = 0.01$, 35 % at 0.2. A run 5 % off is
+      accurate at 0.2 and biased at 0.01: the question is whether the data beat the model's own error.
     """)
+    return
+
+
+@app.cell
+def _(mo, outcome, top):
+    if mo.app_meta().mode == "script":  # (python FILE: say what was computed)
+        _rel = "" if outcome.get("K_rel") is None else f", {outcome['K_rel']:.3%} from Kbar"
+        print(f"band top {top:g} rad/s: {outcome['class']}{_rel}"
+              + (f" ({outcome['error']})" if outcome.get("error") else ""))
     return
 
 

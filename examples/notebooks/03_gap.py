@@ -46,8 +46,10 @@ def _(mo):
 
 @app.cell
 def _(mo, quick):
-    eps_min = mo.ui.slider(steps=[0.0005, 0.001, 0.002, 0.005], value=0.001, label="smallest eps", show_value=True)
-    eps_max = mo.ui.slider(steps=[0.02, 0.05, 0.1, 0.2], value=0.05, label="largest eps", show_value=True)
+    eps_min = mo.ui.slider(steps=[0.0001, 0.0002, 0.0005, 0.001, 0.002], value=0.0001, label="smallest eps",
+                           show_value=True)
+    eps_max = mo.ui.slider(steps=[0.005, 0.01, 0.02, 0.05, 0.1, 0.2], value=0.01, label="largest eps",
+                           show_value=True)
     points = mo.ui.slider(3, 9, value=4 if quick else 5, label="eps values", show_value=True)
     seeds = mo.ui.slider(1, 5, value=1 if quick else 2, label="seeds per eps", show_value=True)
     mo.hstack([eps_min, eps_max, points, seeds], justify="start")
@@ -71,21 +73,25 @@ def _(mo, np, plt, result):
     }
     _ok = [r for r in result.rows if r["status"] == "ok"]
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for _name, (_col, _label, _marker) in _curves.items():
+    for _i, (_name, (_col, _label, _marker)) in enumerate(_curves.items()):
         _pts = [(r["eps"], r[_col]) for r in _ok if r[_col] is not None and r[_col] > 0]
         if not _pts:
             continue
         _e, _v = np.array(_pts).T
         _slope = result.slopes.get(_name)
-        _text = "" if _slope is None or not np.isfinite(_slope.slope) else f"  (slope {_slope.slope:.2f})"
-        ax.loglog(_e, _v, _marker, label=_label + _text, alpha=0.8)
+        _fitted = _slope is not None and _slope.slope is not None
+        _text = f"  (slope {_slope.slope:.2f})" if _fitted else ""
+        ax.loglog(_e, _v, _marker, color=f"C{_i}", label=_label + _text, alpha=0.8)
+        if _fitted:  # the fitted line log y = a + p log eps
+            _x = np.geomspace(_e.min(), _e.max(), 2)
+            ax.loglog(_x, np.exp(_slope.intercept) * _x**_slope.slope, "-", color=f"C{_i}", lw=0.8)
     ax.set(xlabel="eps", ylabel="gap", title="O(eps) gaps on the paper plant")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
     _table = "\n".join(
         f"| {name} | {s.slope:.3f} | [{s.ci_low:.3f}, {s.ci_high:.3f}] | {s.n} |"
-        for name, s in result.slopes.items() if np.isfinite(s.slope))
+        for name, s in result.slopes.items() if s.slope is not None and s.ci_low is not None)
     mo.vstack([
         fig,
         mo.md("| gap | slope | 95 % interval | points |\n| --- | --- | --- | --- |\n" + _table),
@@ -99,12 +105,21 @@ def _(mo):
     mo.md(r"""
     ### Try
 
-    * Push the largest $\varepsilon$ to 0.2: the points bend away from the line, the slope's interval widens.
-      $O(\varepsilon)$ is a statement about small $\varepsilon$.
-    * Add seeds: the learned gain's points scatter around the model-based line; the scatter is the data's, the
-      line is the theorem's.
-    * Why is the composite controller's slope 2? Its first-order correction removes the $O(\varepsilon)$ term.
+    * The rates are statements about small $\varepsilon$. At the defaults ($10^{-4}$ to $10^{-2}$) the slopes are
+      close to 1, and the composite controller's close to 2. Push the largest $\varepsilon$ to 0.1: the points
+      bend away from their lines, the composite slope drops to about 1.6 and its interval widens.
+    * Add seeds: the learned gain's points scatter around their line; the scatter is the data's, the slope the
+      theorem's.
+    * Why is the composite controller's slope 2? Its fast correction removes the $O(\varepsilon)$ term of the
+      cost.
     """)
+    return
+
+
+@app.cell
+def _(mo, result):
+    if mo.app_meta().mode == "script":  # (python FILE: say what was computed)
+        print("slopes: " + ", ".join(f"{k} {v.slope:.3f}" for k, v in result.slopes.items() if v.slope is not None))
     return
 
 

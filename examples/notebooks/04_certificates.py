@@ -68,7 +68,7 @@ def _(SingularlyPerturbedSystem, load_model, np):
 def _(mo, plants):
     plant_choice = mo.ui.dropdown(options=list(plants), value="weakly separated 1 + 1 plant", label="plant")
     eps = mo.ui.slider(steps=[0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 1.0], value=0.1, label="eps", show_value=True)
-    scale = mo.ui.slider(steps=[0.5, 0.8, 1.0, 1.5, 2.0, 5.0], value=1.0, label="gain = scale x Kbar",
+    scale = mo.ui.slider(steps=[0.4, 0.5, 0.8, 1.0, 1.5, 2.0, 5.0], value=1.0, label="gain = scale x Kbar",
                          show_value=True)
     mo.hstack([plant_choice, eps, scale], justify="start")
     return eps, plant_choice, scale
@@ -142,9 +142,14 @@ def _(mo, np, paper, plt, q_eps, q_sizing):
             _ax.legend(fontsize=8)
     _ax.set(xlabel="q (Q = q Q0)", ylabel="sign(m) log10(1 + |m|)", title="Theorem 3 margin m against q")
     fig_q.tight_layout()
-    _range = ("empty" if sizing.q_low is None or sizing.q_high is None
-              else f"[{sizing.q_low:.4g}, {sizing.q_high:.4g}]")
-    mo.vstack([mo.md(f"Theorem 3 admits q in **{_range}** at eps = {q_eps.value:g}."), fig_q])
+    if sizing.q_low is None or sizing.q_high is None:
+        _range = "no q of the grid"
+    else:
+        # q_low at the bottom of the grid means "as small as we looked", not a limit of the theorem
+        _edge = (sizing.q_low_evidence or {}).get("at_grid_edge")
+        _low = f"{sizing.q_low:.4g} (the smallest q tried; smaller q may work too)" if _edge else f"{sizing.q_low:.4g}"
+        _range = f"from {_low} up to {sizing.q_high:.4g}"
+    mo.vstack([mo.md(f"Theorem 3 admits q **{_range}** at eps = {q_eps.value:g}."), fig_q])
     return fig_q, sizing
 
 
@@ -155,11 +160,19 @@ def _(mo):
 
     * On the 1 + 1 plant, move $\varepsilon$ past $\varepsilon^* = 1/3$: the verdict turns, and the LMI bound
       stops short of $\varepsilon^*$ by a small margin.
-    * Scale the gain: a larger gain on the slow state interacts more with the fast mode. Does $\varepsilon^*$
-      grow or shrink?
+    * Scale the gain on the 1 + 1 plant: does $\varepsilon^*$ grow or shrink? And at 0.4 times $\bar K$?
+      (Exercise 4 of the teaching page derives the answer by hand.)
     * On the paper plant, $\varepsilon^* = \infty$: nothing to fear from $\varepsilon$. What does Q-sizing still
       say about large $q$?
     """)
+    return
+
+
+@app.cell
+def _(certificate, mo, plant_choice, sizing):
+    if mo.app_meta().mode == "script":  # (python FILE: say what was computed)
+        print(f"{plant_choice.value}: stable {certificate.stable}, eps* {certificate.eps_star:.4g}; "
+              f"Q-sizing q_high {sizing.q_high}")
     return
 
 

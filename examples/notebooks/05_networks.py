@@ -21,13 +21,14 @@ def _():
     matplotlib.use("Agg")  # (figures are drawn off screen and shown as images, in the app and as a script)
     import numpy as np
 
+    from sptoolbox.errors import SptoolboxError
     from sptoolbox.experiment import LearningSettings, run_network_learning
     from sptoolbox.models import load_model
     from sptoolbox.report import figure_network_response, quick_mode
 
     quick = quick_mode()
-    return (LearningSettings, Path, figure_network_response, load_model, mo, np, quick, run_network_learning,
-            tempfile)
+    return (LearningSettings, Path, SptoolboxError, figure_network_response, load_model, mo, np, quick,
+            run_network_learning, tempfile)
 
 
 @app.cell
@@ -63,15 +64,22 @@ def _(mo):
 
 
 @app.cell
-def _(LearningSettings, coupling, intervals, learner, load_model, run_network_learning):
+def _(LearningSettings, SptoolboxError, coupling, intervals, learner, load_model, run_network_learning):
     plant = load_model("network25").with_eps(coupling.value)
-    run = run_network_learning(plant, learner.value,
-                               LearningSettings(n_intervals=intervals.value, uncertainty_blocks=None))
-    return plant, run
+    try:
+        run, failure = run_network_learning(plant, learner.value, LearningSettings(
+            n_intervals=intervals.value, uncertainty_blocks=None)), None
+    except SptoolboxError as exc:  # (a failed run is a result to show: the rank condition, an indefinite P_0)
+        run, failure = None, f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+    return failure, plant, run
 
 
 @app.cell
-def _(learner, mo, np, run):
+def _(failure, learner, mo, np, run):
+    if run is None:
+        summary = mo.md(f"<span style='color:#cf222e; font-weight:bold'>nothing learned</span> "
+                        f"({learner.value}): {failure}")
+        mo.stop(True, summary)
     _K = np.asarray(run.learner.K_)
     _ref = np.asarray(run.reference_K)
     if learner.value == "decentral":
@@ -90,6 +98,7 @@ def _(learner, mo, np, run):
 
 @app.cell
 def _(Path, figure_network_response, mo, quick, run, tempfile):
+    mo.stop(run is None)
     with tempfile.TemporaryDirectory() as _tmp:
         _path = figure_network_response([run], Path(_tmp) / "response.png", labels=[run.learner_kind],
                                         t_end=1.5 if quick else 2.5)
@@ -106,8 +115,20 @@ def _(mo):
     * Raise the coupling: the clusters are no longer weakly coupled, and the decentralized design, which ignores
       the coupling, loses more against the reference than the centralized one.
     * Shorten the record: how few intervals does each learner need? (Count the unknowns: the decentralized
-      learner has 2 per cluster.)
+      learner has 2 per cluster, the centralized one 40; below 500 intervals the centralized data fail the rank
+      condition.)
+    * Raise the coupling to 0.4 with the full record: the decentralized iteration breaks down in one cluster (an
+      indefinite $P_0$). With 1,000 intervals it learns, but a third away from the decoupled gain: the coupling it
+      leaves out is no longer small.
     """)
+    return
+
+
+@app.cell
+def _(failure, learner, mo, run):
+    if mo.app_meta().mode == "script":  # (python FILE: say what was computed)
+        print(f"{learner.value}: " + (f"nothing learned ({failure})" if run is None else
+                                      f"{run.K_rel_gap:.3%} from its reference, stable {run.stable}"))
     return
 
 

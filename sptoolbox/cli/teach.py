@@ -2,8 +2,8 @@
 
 Registered by :func:`sptoolbox.cli.build_parser`; nothing heavy is imported until the command runs, and marimo
 itself runs as its own process (``python -m marimo run``), which this one becomes (``exec``) once the checks pass:
-marimo installed, the notebook found, the port free. Exit status: 2 for bad input (an unknown notebook, a port in
-use, marimo missing); otherwise marimo's own.
+marimo installed, the notebook found and free of syntax errors, the port free. Exit status: 2 for bad input (an
+unknown notebook, a notebook with a syntax error, a port in use, marimo missing); otherwise marimo's own.
 """
 
 from __future__ import annotations
@@ -86,6 +86,9 @@ def _cmd_teach(args: argparse.Namespace) -> int:
 
     if args.json and not args.list:
         raise ValueError("--json goes with --list (the served notebook is a web page, not JSON)")
+    if args.list and args.notebook is not None:
+        raise ValueError(f"--list lists every notebook; give either --list or a NOTEBOOK ({args.notebook!r}), "
+                         "not both")
     if args.list:
         found = notebooks()
         if args.json:

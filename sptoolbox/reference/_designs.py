@@ -229,7 +229,7 @@ def low_frequency_slow_model(system: SingularlyPerturbedSystem) -> Any:
 
     Parameters
     ----------
-    system : SingularlyPerturbedSystem
+    system : SingularlyPerturbedSystem or Plant
 
     Returns
     -------
@@ -239,19 +239,38 @@ def low_frequency_slow_model(system: SingularlyPerturbedSystem) -> Any:
     Raises
     ------
     AssumptionError
-        ``M`` is singular (eps far too large for a first-order expansion).
+        ``eps A12 A22^-2 A21`` has spectral radius 1 or more: eps far too large for a first-order expansion.
+    ModelError
+        ``system`` is neither a SingularlyPerturbedSystem nor a Plant of one.
     """
     from ..errors import AssumptionError
     from ..models import LTISystem
 
+    system = _sp_system(system, "low_frequency_slow_model")
     slow = system.slow()
     iA22 = np.linalg.inv(system.A22)
-    M = np.eye(system.n_slow) + system.eps * system.A12 @ iA22 @ iA22 @ system.A21
-    if np.linalg.cond(M) > 1e12:
-        raise AssumptionError(f"the low-frequency slow model needs I + eps A12 A22^-2 A21 invertible; it is singular "
-                              f"(condition {np.linalg.cond(M):.3g}) at eps = {system.eps:g}: eps is far too large for "
+    D = system.eps * system.A12 @ iA22 @ iA22 @ system.A21
+    rho = float(np.max(np.abs(np.linalg.eigvals(D)))) if D.size else 0.0
+    if not rho < 1.0:
+        # M = I + D is then singular or far from I: the first-order expansion in eps says nothing
+        raise AssumptionError(f"the low-frequency slow model needs I + eps A12 A22^-2 A21 near I; the correction "
+                              f"has spectral radius {rho:.3g} >= 1 at eps = {system.eps:g}: eps is far too large for "
                               "a first-order expansion")
+    M = np.eye(system.n_slow) + D
     return LTISystem(A=np.linalg.solve(M, slow.A), B=np.linalg.solve(M, slow.B))
+
+
+def _sp_system(system: Any, what: str) -> SingularlyPerturbedSystem:
+    """A SingularlyPerturbedSystem, or the one of a Plant; anything else is a ModelError naming ``what``."""
+    from ..errors import ModelError
+
+    if isinstance(system, SingularlyPerturbedSystem):
+        return system
+    inner = getattr(system, "system", None)
+    if isinstance(inner, SingularlyPerturbedSystem):
+        return inner
+    raise ModelError(f"{what} takes a SingularlyPerturbedSystem (or a Plant of one, from load_model); got "
+                     f"{type(system).__name__}")
 
 
 def low_frequency_gain(system: SingularlyPerturbedSystem, Q: Any, R: Any) -> np.ndarray:
@@ -260,6 +279,7 @@ def low_frequency_gain(system: SingularlyPerturbedSystem, Q: Any, R: Any) -> np.
     The gain a slow-state learner converges to when its exploration stays far below the fast modes, to first
     order in eps (the atlas compares the learned gain with it, with ``Kbar`` and with ``K(eps)``).
     """
+    system = _sp_system(system, "low_frequency_gain")
     R_ = weight_matrix(R, system.n_inputs, "R", definite=True)
     Q_ = weight_matrix(Q, system.n_slow, "Q", definite=False)
     model = low_frequency_slow_model(system)

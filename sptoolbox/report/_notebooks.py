@@ -58,6 +58,12 @@ def _read_notebook(path: Path) -> str:
         raise NotebookError(f"notebook {path}: not UTF-8 text; expected a marimo notebook (.py)") from None
     if "marimo.App(" not in text:
         raise NotebookError(f"notebook {path}: not a marimo notebook (it defines no marimo.App)")
+    try:
+        compile(text, str(path), "exec")  # (compiled, not run: a syntax error is bad input, found before serving)
+    except SyntaxError as exc:
+        raise NotebookError(f"notebook {path}: line {exc.lineno}: {exc.msg}; fix the file first") from None
+    except ValueError as exc:  # (a NUL byte)
+        raise NotebookError(f"notebook {path}: not Python source ({exc})") from None
     return text
 
 

@@ -70,6 +70,7 @@ def atlas_floor(plant: Any) -> AtlasFloor:
     """The ``accurate`` floor of the atlas for ``plant``, relative to ``||Kbar||`` (see :class:`AtlasFloor`)."""
     from ..reference import gain_perturbation, slow_lqr
 
+    _require_sp_plant(plant, "atlas_floor")
     s, d = plant.system, plant.design
     Kbar = slow_lqr(s, d.Q, d.R).K
     try:
@@ -105,6 +106,18 @@ def classify_run(plant: Any, settings: Any, *, Kbar: Any, tolerance: float) -> d
     from ..errors import SptoolboxError
     from ..experiment import run_learning
 
+    _require_sp_plant(plant, "classify_run")
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(tolerance) and tolerance >= 0):
+        raise StudyError(f"tolerance must be a number >= 0 (relative to ||Kbar||, e.g. atlas_floor(plant).tolerance); "
+                         f"got {tolerance!r}")
+    shape = (plant.system.n_inputs, plant.system.n_slow)
+    try:
+        ref = np.asarray(Kbar, dtype=float)
+    except (TypeError, ValueError):
+        ref = np.empty(0)
+    if ref.shape != shape or not np.all(np.isfinite(ref)) or not np.any(ref):
+        raise StudyError(f"Kbar must be a finite, nonzero gain of shape {shape} (m x n_slow); got {Kbar!r}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # (the class says what a warning would; the study has many runs)
         try:
@@ -116,7 +129,7 @@ def classify_run(plant: Any, settings: Any, *, Kbar: Any, tolerance: float) -> d
         except SptoolboxError as exc:
             return {"class": "error", "error": _first_line(exc), "run": None}
     K = np.asarray(run.learner.K_, dtype=float)
-    K_rel = _rel(K, np.asarray(Kbar, dtype=float))
+    K_rel = _rel(K, ref)
     if run.stable is False:
         cls = "destabilizing"
     else:
@@ -138,6 +151,16 @@ def atlas_task(plant: Any, band: tuple[float, float] | None, n_intervals: int | 
     out = classify_run(plant, settings, Kbar=Kbar, tolerance=tolerance)
     out.pop("run")  # (results cross process boundaries: the summary only)
     return out
+
+
+def _require_sp_plant(plant: Any, what: str) -> None:
+    """A Plant with a singularly perturbed system (from load_model), or StudyError naming ``what``."""
+    from ..models import SingularlyPerturbedSystem
+
+    if not isinstance(getattr(plant, "system", None), SingularlyPerturbedSystem) or not hasattr(plant, "design"):
+        kind = "a clustered network" if hasattr(plant, "network") else type(plant).__name__
+        raise StudyError(f"{what} takes a singularly perturbed or LTI plant (a Plant from load_model: Algorithm 1); "
+                         f"got {kind}")
 
 
 def _first_line(exc: BaseException) -> str:

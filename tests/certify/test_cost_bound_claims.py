@@ -55,7 +55,7 @@ def test_the_bound_at_eps_is_not_uniform_so_it_is_not_printed_as_if_it_were(plan
     counter = [seed for seed, s, K, x0, c in plants
                if max(_J(s, K, x0, e) for e in np.geomspace(1e-6, s.eps, 12)) > c.J_bound * (1 + 1e-9)]
     assert counter, "expected at least one plant where the bound at eps is exceeded at a smaller eps'"
-    for seed, s, K, x0, c in plants:
+    for _seed, s, _K, _x0, c in plants:
         line = next(ln for ln in str(c).splitlines() if ln.strip().startswith("J on full plant"))
         assert f"at eps = {s.eps:g}" in line and "for every eps' in (0, " in line, line
         d = c.to_dict()

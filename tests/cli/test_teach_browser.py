@@ -116,7 +116,7 @@ def test_moving_the_band_slider_changes_the_gain_and_the_figure(tmp_path):
             assert before[0].startswith("accurate"), before[0]  # the defaults learn Kbar (the atlas's default cell)
             assert before[1].startswith("data:image/png")
             sliders = page.locator("[role=slider]")
-            assert sliders.count() == 3  # eps, band top, record length
+            assert sliders.count() == 4  # eps, band top, record length, seed
             band = sliders.nth(1)
             assert band.get_attribute("aria-valuenow") == "2"  # step 2 of the list: the default band top 2.325 rad/s
             band.focus()

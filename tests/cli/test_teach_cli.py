@@ -43,6 +43,7 @@ def test_list_names_every_notebook_in_text_and_json(capsys):
     (["nope"], "no notebook 'nope'; expected one of 01_time_scales"),
     (["missing.py"], "notebook missing.py: no such file"),
     (["--json"], "--json goes with --list"),
+    (["--list", "nosuch"], "give either --list or a NOTEBOOK ('nosuch'), not both"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
     code, _, err = run(capsys, "teach", *argv)
@@ -66,6 +67,10 @@ def test_a_file_that_is_not_a_notebook_or_a_folder_is_refused(capsys, tmp_path):
     assert code == 2 and "not a marimo notebook (it defines no marimo.App)" in err
     code, _, err = run(capsys, "teach", str(tmp_path) + os.sep)
     assert code == 2 and "not a regular file" in err
+    broken = tmp_path / "broken.py"
+    broken.write_text("import marimo\napp = marimo.App()\n\n@app.cell\ndef _(:\n    return\n")
+    code, out, err = run(capsys, "teach", str(broken))
+    assert code == 2 and out == "" and f"notebook {broken}: line 5: " in err  # before any URL is printed
 
 
 def test_a_port_in_use_is_refused_before_marimo_starts(capsys):

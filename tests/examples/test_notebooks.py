@@ -51,6 +51,7 @@ def test_notebook_runs_as_a_script_in_quick_mode(path, tmp_path):
                           timeout=300)
     assert proc.returncode == 0, f"{path.name} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}"
     assert list(tmp_path.iterdir()) == []  # a notebook writes nothing where it is run
+    assert len(proc.stdout.strip().splitlines()) == 1  # but says in one line what it computed
 
 
 def test_time_scales_notebook_shows_the_split_and_an_O_eps_slow_gap():
@@ -70,10 +71,21 @@ def test_algorithm1_notebook_defaults_are_accurate():
     assert "accurate" in d["gain_text"].text
 
 
-def test_gap_notebook_slopes_are_about_one():
-    slopes = _defs("03")["result"].slopes
+def test_gap_notebook_slopes_are_about_one_and_the_composite_about_two():
+    slopes = _defs("03")["result"].slopes  # eps from 1e-4 to 1e-2
     assert 0.8 <= slopes["K_learned"].slope <= 1.25
-    assert 0.9 <= slopes["K_exact_slow"].slope <= 1.2
+    assert 0.95 <= slopes["K_exact_slow"].slope <= 1.05
+    assert 0.9 <= slopes["J_slow_on_full"].slope <= 1.05
+    composite = slopes["J_composite"]
+    assert 1.8 <= composite.slope <= 2.1 and composite.ci_low < 2 < composite.ci_high
+
+
+def test_try_gap_rates_bend_at_large_eps():
+    from sptoolbox.models import load_model
+    from sptoolbox.study import eps_sweep
+
+    wide = eps_sweep(load_model("chow-kokotovic"), list(np.geomspace(1e-4, 0.1, 5)), seeds=0).slopes["J_composite"]
+    assert 1.4 <= wide.slope <= 1.8 and wide.ci_high - wide.ci_low > 0.5  # "about 1.6 and its interval widens"
 
 
 def test_certificates_notebook_finds_eps_star_one_third_and_the_q_range():
@@ -86,7 +98,27 @@ def test_certificates_notebook_finds_eps_star_one_third_and_the_q_range():
 
 def test_networks_notebook_decentral_design_stabilizes():
     d = _defs("05")
-    assert d["run"].stable and d["run"].K_rel_gap < 0.1
+    assert d["failure"] is None and d["run"].stable and d["run"].K_rel_gap < 0.1
+
+
+@pytest.mark.parametrize(("learner", "n", "coupling", "expected"), [
+    ("central", 500, 0.048, "ok"), ("central", 200, 0.048, "RankError"),
+    ("decentral", 2000, 0.4, "ConvergenceError"), ("decentral", 1000, 0.4, "ok"),
+])
+def test_try_networks_record_and_coupling(learner, n, coupling, expected):
+    from sptoolbox.errors import SptoolboxError
+    from sptoolbox.experiment import LearningSettings, run_network_learning
+    from sptoolbox.models import load_model
+
+    plant = load_model("network25").with_eps(coupling)
+    try:
+        run = run_network_learning(plant, learner, LearningSettings(n_intervals=n, uncertainty_blocks=None))
+        got = "ok"
+    except SptoolboxError as exc:
+        got = type(exc).__name__
+    assert got == expected
+    if got == "ok" and learner == "decentral":
+        assert 0.25 <= run.K_rel_gap <= 0.4  # "a third away from the decoupled gain"
 
 
 # --------------------------------------------------------------------------- the "Try" list of notebook 2

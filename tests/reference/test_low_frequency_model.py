@@ -66,9 +66,22 @@ def test_the_slow_state_learner_finds_the_low_frequency_gain_not_Keps(chow_kokot
             assert to["low"] < 0.6 * to["Kbar"] and to["low"] < 0.3 * to["Keps"], (seed, to)
 
 
-def test_a_singular_expansion_is_refused():
+@pytest.mark.parametrize("eps", [1.0, 3.0])
+def test_an_expansion_far_from_I_is_refused(eps):
     one = np.eye(1)
-    # M = 1 + eps A12 A22^-2 A21 = 1 - 1 = 0
-    sys = SingularlyPerturbedSystem(A11=one, A12=one, A21=-one, A22=-one, B1=one, B2=one, eps=1.0)
-    with pytest.raises(AssumptionError, match="low-frequency slow model needs"):
+    # M = 1 + eps A12 A22^-2 A21 = 1 - eps: singular at eps = 1, negative at 3
+    sys = SingularlyPerturbedSystem(A11=one, A12=one, A21=-one, A22=-one, B1=one, B2=one, eps=eps)
+    with pytest.raises(AssumptionError, match="low-frequency slow model needs .* spectral radius"):
         low_frequency_slow_model(sys)
+
+
+def test_a_plant_is_accepted_and_anything_else_named(chow_kokotovic):
+    from sptoolbox.errors import ModelError
+    from sptoolbox.models import load_model
+
+    d = chow_kokotovic.design
+    np.testing.assert_array_equal(low_frequency_gain(chow_kokotovic, d.Q, d.R),
+                                  low_frequency_gain(chow_kokotovic.system, d.Q, d.R))
+    for bad in (load_model("network25"), "chow-kokotovic"):
+        with pytest.raises(ModelError, match="low_frequency_gain takes a SingularlyPerturbedSystem"):
+            low_frequency_gain(bad, d.Q, d.R)

@@ -3,6 +3,7 @@ the same atlas on every executor, and refusals of what is not a grid."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from sptoolbox.errors import AssumptionError
@@ -123,3 +124,28 @@ def test_defaults_off_the_grid_are_noted_not_misplaced(plant, tmp_path):
     from sptoolbox.report import plot_atlas
 
     assert plot_atlas(r, tmp_path / "a.png").endswith("a.png")
+
+
+# --------------------------------------------------------------------------- atlas_floor / classify_run alone
+def test_classify_run_agrees_with_the_atlas_rule_and_refuses_bad_arguments(chow_kokotovic):
+    from sptoolbox.experiment import LearningSettings
+    from sptoolbox.models import load_model
+    from sptoolbox.reference import slow_lqr
+    from sptoolbox.study import atlas_floor, classify_run
+
+    floor = atlas_floor(chow_kokotovic)
+    assert floor.tolerance == pytest.approx(0.00914, rel=1e-2) and floor.error is None
+    assert atlas_floor(chow_kokotovic.with_eps(0.2)).tolerance == pytest.approx(0.35, rel=0.02)
+    s, d = chow_kokotovic.system, chow_kokotovic.design
+    Kbar = slow_lqr(s, d.Q, d.R).K
+    out = classify_run(chow_kokotovic, LearningSettings(uncertainty_blocks=None), Kbar=Kbar, tolerance=floor.tolerance)
+    assert out["class"] == "accurate" and out["run"] is not None and out["K_rel"] < floor.tolerance
+    for bad in (-1.0, float("nan"), "0.1", True):
+        with pytest.raises(StudyError, match="tolerance must be a number >= 0"):
+            classify_run(chow_kokotovic, LearningSettings(), Kbar=Kbar, tolerance=bad)
+    for bad in (None, np.eye(3), np.zeros((1, 2))):
+        with pytest.raises(StudyError, match=r"Kbar must be a finite, nonzero gain of shape \(1, 2\)"):
+            classify_run(chow_kokotovic, LearningSettings(), Kbar=bad, tolerance=0.01)
+    for bad, what in ((load_model("network25"), "a clustered network"), ("chow-kokotovic", "str")):
+        with pytest.raises(StudyError, match=f"atlas_floor takes a singularly perturbed or LTI plant.*got {what}"):
+            atlas_floor(bad)
