@@ -4,17 +4,23 @@ the time stamps of a record.
 numpy only.
 
 The tolerance rule: a matrix is Hurwitz when the largest real part of its eigenvalues is below
-``-HURWITZ_RTOL * max(1, scale)``, where ``scale`` is ``||A||_1`` (or, when only some eigenvalues are at hand,
-as for a large sparse loop, their largest modulus). An eigenvalue this close to the imaginary axis is
-numerically marginal, not stable: a zero eigenvalue computes as +-1e-15 and must not pass as Hurwitz.
+``-HURWITZ_RTOL * max(1, scale)``, where ``scale`` is ``||A||_1`` of the *balanced* matrix (or, when only some
+eigenvalues are at hand, as for a large sparse loop, their largest modulus). An eigenvalue this close to the
+imaginary axis is numerically marginal, not stable: a zero eigenvalue computes as +-1e-15 and must not pass as
+Hurwitz. A stiff matrix (a singularly perturbed loop at small eps, whose fast rows grow as 1/eps) has a large norm
+although its slow eigenvalues are computed accurately; for the eigenvalues in the band between ``-tol`` and
+``+tol`` the test falls back to each eigenvalue's own error bound (machine precision times ``||A||`` times its
+condition number), so that the verdict does not depend on how far the fast modes lie.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 from sptoolbox.errors import DataError, DimensionError, ModelError
 
@@ -31,6 +37,9 @@ __all__ = [
 ]
 
 HURWITZ_RTOL = 1e-9
+# An eigenvalue's error bound is this many machine epsilons times ||A|| times its condition number (a generous
+# multiple of the backward-stable bound of the QR algorithm).
+EIG_SAFETY = 1000.0
 # Relative spread of the sample spacing up to which a record counts as uniformly sampled: float time stamps
 # (t = k h, or a CSV of printed times) scatter far below it; one dropped sample gives a spread of 1.
 TIME_GRID_RTOL = 1e-6
@@ -45,7 +54,13 @@ def hurwitz_margin(A: Any) -> float:
 
 
 def is_hurwitz(A: Any, margin: float | None = None) -> bool:
-    """Whether every eigenvalue of ``A`` has real part below ``-HURWITZ_RTOL * max(1, ||A||_1)``.
+    """Whether every eigenvalue of ``A`` has a real part that is negative beyond round-off.
+
+    First the cheap test: the largest real part below ``-HURWITZ_RTOL * max(1, ||Ab||_1)``, with ``Ab`` the
+    balanced ``A``. Only when it is not (the largest real part is within that band of the axis, as for the slow
+    modes of a stiff loop) are the eigenvalues' condition numbers computed: then every eigenvalue must lie left of
+    its own error bound ``EIG_SAFETY * machine eps * ||Ab||_1 * kappa_i``, and those inside the band must lie left of
+    ``-HURWITZ_RTOL * |lambda_i|`` too (a relative margin, independent of the other modes' size).
 
     Parameters
     ----------
@@ -54,10 +69,35 @@ def is_hurwitz(A: Any, margin: float | None = None) -> bool:
         Largest real part, when already computed (:func:`hurwitz_margin`).
     """
     A = np.asarray(A, dtype=float)
+    if A.size == 0:
+        return True
+    if not np.all(np.isfinite(A)):
+        return False
     if margin is None:
         margin = hurwitz_margin(A)
-    scale = max(1.0, float(np.linalg.norm(A, 1))) if A.size else 1.0
-    return bool(margin < -HURWITZ_RTOL * scale)
+    Ab = _balanced(A)
+    scale = max(1.0, float(np.linalg.norm(Ab, 1)))
+    if margin < -HURWITZ_RTOL * scale:
+        return True
+    if margin >= HURWITZ_RTOL * scale or not math.isfinite(scale):
+        return False
+    # The band around the axis: decide by each eigenvalue's own accuracy (stiff loops land here).
+    lam, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
+    overlap = np.abs(np.sum(np.conj(vl) * vr, axis=0))
+    kappa = np.where(overlap > 0, 1.0 / np.maximum(overlap, np.finfo(float).tiny), np.inf)
+    bound = EIG_SAFETY * np.finfo(float).eps * float(np.linalg.norm(Ab, 1)) * kappa
+    near = np.abs(lam.real) < HURWITZ_RTOL * scale
+    relative = HURWITZ_RTOL * np.abs(lam)
+    return bool(np.all(lam.real < -bound) and np.all(lam.real[near] < -relative[near]))
+
+
+def _balanced(A: np.ndarray) -> np.ndarray:
+    """``A`` balanced by a diagonal similarity (rows and columns of like norm), the eigenvalues unchanged."""
+    try:
+        Ab, _ = scipy.linalg.matrix_balance(A, permute=False)
+    except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - a matrix balance cannot handle
+        return A
+    return Ab if np.all(np.isfinite(Ab)) else A
 
 
 def is_hurwitz_eigenvalues(eigenvalues: Any) -> tuple[bool, float]:

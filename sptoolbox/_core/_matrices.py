@@ -13,7 +13,45 @@ import numpy as np
 
 from sptoolbox.errors import DimensionError, ModelError
 
-__all__ = ["as_matrix", "as_vector", "check_shape", "check_square", "first_text", "weight_matrix"]
+__all__ = ["as_matrix", "as_vector", "check_shape", "check_square", "first_boolean", "first_text", "weight_matrix"]
+
+
+def first_boolean(value: Any) -> bool | None:
+    """The first boolean found in a (nested) value, or None (``true`` in a model file is not the number 1)."""
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "b":
+            return bool(value.flat[0]) if value.size else None
+        if value.dtype.kind != "O":
+            return None
+        value = value.ravel().tolist()
+    if isinstance(value, list | tuple):
+        for item in value:
+            found = first_boolean(item)
+            if found is not None:
+                return found
+    return None
+
+
+def _refuse_non_numbers(value: Any, name: str, kind: str) -> None:
+    text = first_text(value)
+    if text is not None:
+        raise ModelError(f"{name} must be a numeric {kind}; found the string {text!r} in it")
+    flag = first_boolean(value)
+    if flag is not None:
+        raise ModelError(f"{name} must be a numeric {kind}; found the boolean {flag} in it (write 1 or 0)")
+
+
+def _to_float_array(value: Any, name: str, kind: str) -> np.ndarray:
+    _refuse_non_numbers(value, name, kind)
+    try:
+        return np.array(value, dtype=float)
+    except OverflowError:
+        # (an integer literal such as 1 followed by 400 zeros: beyond every float)
+        raise ModelError(f"{name} has an entry too large for a floating-point number (beyond 1.8e308)") from None
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"{name} must be a numeric {kind}; could not read it as one ({exc})") from None
 
 
 def first_text(value: Any) -> str | bytes | None:
@@ -52,13 +90,7 @@ def as_matrix(value: Any, name: str) -> np.ndarray:
     -------
     ndarray of shape (rows, cols)
     """
-    text = first_text(value)
-    if text is not None:
-        raise ModelError(f"{name} must be a numeric matrix; found the string {text!r} in it")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name} must be a numeric matrix; could not read it as one ({exc})") from None
+    arr = _to_float_array(value, name, "matrix")
     if arr.ndim == 0:
         arr = arr.reshape(1, 1)
     if arr.ndim != 2:
@@ -72,13 +104,7 @@ def as_matrix(value: Any, name: str) -> np.ndarray:
 
 def as_vector(value: Any, name: str) -> np.ndarray:
     """Return ``value`` as a 1-D finite float array (a read-only copy)."""
-    text = first_text(value)
-    if text is not None:
-        raise ModelError(f"{name} must be a numeric vector; found the string {text!r} in it")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name} must be a numeric vector; could not read it as one ({exc})") from None
+    arr = _to_float_array(value, name, "vector")
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.ravel()
     if arr.ndim != 1:
@@ -132,10 +158,12 @@ def weight_matrix(value: Any, size: int, name: str, *, definite: bool, why: str 
     except ValueError:  # a ragged nested list: as_matrix names it in the toolbox's words
         scalar = False
     if scalar:
-        if isinstance(value, str | bytes):
+        if isinstance(value, str | bytes | bool | np.bool_):
             raise ModelError(f"{name} must be a number or a matrix; found {value!r}")
         try:
             arr = np.array(value, dtype=float)
+        except OverflowError:
+            raise ModelError(f"{name} is too large for a floating-point number (beyond 1.8e308)") from None
         except (TypeError, ValueError):
             raise ModelError(f"{name} must be a number or a matrix; found {value!r}") from None
     else:

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 
 import numpy as np
 
+from sptoolbox._core._input import check_readable, loads_json, read_text
+from sptoolbox._core._matrices import first_boolean, first_text
 from sptoolbox.errors import ModelFileError
 
 __all__ = ["load_gain"]
@@ -32,21 +32,11 @@ def load_gain(path: str | os.PathLike[str]) -> np.ndarray:
     ModelFileError
         Missing or unreadable file, unknown extension, no ``K``, or a ``K`` that is not a numeric matrix.
     """
-    p = Path(path)
-    if not p.exists():
-        raise ModelFileError(f"{path}: no such gain file")
-    if p.is_dir():
-        raise ModelFileError(f"{path}: is a directory; expected a .json or .npz gain file")
+    p = check_readable(path, what="gain file", error=ModelFileError, missing="no such gain file")
     suffix = p.suffix.lower()
     if suffix == ".json":
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ModelFileError(f"{path}: cannot read the file ({exc})") from None
-        except json.JSONDecodeError as exc:
-            raise ModelFileError(
-                f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
-            ) from None
+        data = loads_json(read_text(p, what="gain file", error=ModelFileError), source=str(path),
+                          error=ModelFileError)
         if not isinstance(data, dict) or "K" not in data:
             raise ModelFileError(f'{path}: expected a JSON object with key "K", e.g. {{"K": [[1.0, 2.0]]}}')
         raw = data["K"]
@@ -56,12 +46,17 @@ def load_gain(path: str | os.PathLike[str]) -> np.ndarray:
                 if "K" not in npz.files:
                     raise ModelFileError(f"{path}: the .npz file has no array 'K' (arrays: {sorted(npz.files)})")
                 raw = np.array(npz["K"])
-        except (OSError, ValueError) as exc:
-            raise ModelFileError(f"{path}: cannot read the .npz file ({exc})") from None
+        except (OSError, ValueError, MemoryError) as exc:  # (MemoryError: a header claiming terabytes)
+            reason = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            raise ModelFileError(f"{path}: cannot read the .npz file ({reason})") from None
     else:
         raise ModelFileError(f"{path}: unknown gain-file extension {suffix!r}; expected .json or .npz")
+    if first_text(raw) is not None or first_boolean(raw) is not None:
+        raise ModelFileError(f"{path}: K must be a numeric matrix; found a string or a boolean in it")
     try:
         K = np.array(raw, dtype=float)
+    except OverflowError:
+        raise ModelFileError(f"{path}: K has an entry too large for a floating-point number (beyond 1.8e308)") from None
     except (TypeError, ValueError):
         raise ModelFileError(f"{path}: K must be a numeric matrix") from None
     if K.ndim == 1:

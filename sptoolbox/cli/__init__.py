@@ -92,7 +92,7 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return EXIT_BAD_INPUT if is_bad_input else EXIT_FAILED
-    except RuntimeError as exc:
+    except (RuntimeError, ArithmeticError) as exc:  # (ArithmeticError: an overflow no check caught)
         if args.debug:
             raise
         print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)

@@ -8,6 +8,7 @@ heavy is imported until a command runs. Exit status: 0 when a verdict was reache
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from ._common import (
@@ -21,7 +22,10 @@ from ._common import (
     print_json,
 )
 
-__all__ = ["register", "certificate_dict"]
+__all__ = ["register", "certificate_dict", "Q_LIMIT"]
+
+# The largest q (and learning error) qsize tries: beyond it Q = q Q0 overflows the Riccati and Lyapunov solves.
+Q_LIMIT = 1e12
 
 
 def register(sub: Any) -> None:
@@ -116,12 +120,17 @@ def _cmd_qsize(args: argparse.Namespace) -> int:
 
     if args.q_min >= args.q_max:
         raise ModelError(f"--q-min ({args.q_min:g}) must be below --q-max ({args.q_max:g})")
+    if args.q_max > Q_LIMIT:
+        raise ModelError(f"--q-max {args.q_max:g}: at most {Q_LIMIT:g} (Q = q Q0 beyond that overflows the Riccati "
+                         "and Lyapunov solves)")
     le: str | float = args.learning_error
     if le != "exact-slow":
         try:
             le = float(le)
         except ValueError:
             raise ModelError(f"--learning-error must be 'exact-slow' or a number >= 0; got {le!r}") from None
+        if not (math.isfinite(le) and 0 <= le <= Q_LIMIT):
+            raise ModelError(f"--learning-error must be 'exact-slow' or a number in [0, {Q_LIMIT:g}]; got {le:g}")
     plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     res = q_sizing(plant, q_grid=np.geomspace(args.q_min, args.q_max, args.points), learning_error=le)
     if args.json:

@@ -92,7 +92,10 @@ def check_eps(eps: Any) -> float:
     """Validate the singular-perturbation parameter: a finite number > 0."""
     if isinstance(eps, bool) or not isinstance(eps, int | float | np.floating | np.integer):
         raise ModelError(f"eps must be a number > 0; found {eps!r} of type {type(eps).__name__}")
-    value = float(eps)
+    try:
+        value = float(eps)
+    except OverflowError:  # (an integer literal beyond every float)
+        raise ModelError("eps must be a finite number > 0; found an integer too large for a float") from None
     if not np.isfinite(value) or value <= 0:
         raise ModelError(f"eps must be a finite number > 0; found {value}")
     return value

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._core._input import check_readable, loads_json, read_text
 from .._core._io import write_atomic
 from ..errors import ModelError, ModelFileError, SptoolboxError
 from ._areas_file import check_areas
@@ -262,20 +263,14 @@ def load_model(
     if key in CATALOGUE:
         return parse_model(CATALOGUE[key], source=f"builtin:{key}", eps=eps, min_gap=min_gap)
     path = Path(key)
-    if not path.exists():
-        raise ModelFileError(
-            f"{key}: no such file or built-in example (built-ins: {', '.join(sorted(CATALOGUE))})"
-        )
-    if path.is_dir():
-        raise ModelFileError(f"{key}: is a directory; expected a .toml or .json model file")
+    missing = f"no such file or built-in example (built-ins: {', '.join(sorted(CATALOGUE))})"
+    # A regular file of bounded size (a FIFO, a device or a directory is refused before it is opened)
+    check_readable(path, what="model file", error=ModelFileError, missing=missing)
     suffix = path.suffix.lower()
     # The extension first: an empty or binary file of another kind (data.csv, K.npz) is not a model file at all.
     if suffix not in (".toml", ".json"):
         raise ModelFileError(f"{key}: unknown model-file extension {suffix!r}; expected .toml or .json")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelFileError(f"{key}: cannot read the file ({exc})") from None
+    text = read_text(path, what="model file", error=ModelFileError, missing=missing)
     if not text.strip():
         raise ModelFileError(f"{key}: the file is empty; expected a {suffix} model")
     if suffix == ".toml":
@@ -283,14 +278,14 @@ def load_model(
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ModelFileError(f"{key}: not valid TOML ({exc})") from None
-    elif suffix == ".json":
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ModelFileError(
-                f"{key}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
-            ) from None
-    return parse_model(data, source=key, eps=eps, min_gap=min_gap)
+        except RecursionError:
+            raise ModelFileError(f"{key}: not valid TOML: nested too deeply to read") from None
+    else:
+        data = loads_json(text, source=key, error=ModelFileError)
+    try:
+        return parse_model(data, source=key, eps=eps, min_gap=min_gap)
+    except RecursionError:
+        raise ModelFileError(f"{key}: nested too deeply to be a model") from None
 
 
 def model_to_dict(plant: Plant | NetworkPlant) -> dict[str, Any]:

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from sptoolbox._core._checks import check_time_grid
+from sptoolbox._core._input import MAX_DATA_BYTES, check_readable, read_text
 from sptoolbox._core._io import write_atomic
 from sptoolbox.errors import DataError
 
@@ -232,8 +233,7 @@ class Trajectory:
         """
         path = Path(path)
         suffix = _suffix(path)
-        if not path.is_file():
-            raise DataError(f"cannot read {path}: no such file")
+        check_readable(path, what="data file", error=DataError, max_bytes=MAX_DATA_BYTES)
         return _read_csv(path) if suffix == ".csv" else _read_npz(path)
 
     def _columns(self) -> tuple[list[str], np.ndarray]:
@@ -328,11 +328,8 @@ def _parse_header(path: Path, header: list[str]) -> dict[str, list[int]]:
 
 
 def _read_csv(path: Path) -> Trajectory:
-    try:
-        # utf-8-sig: spreadsheet programs often prepend a byte-order mark.
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot read {path}: {exc}") from None
+    # utf-8-sig: spreadsheet programs often prepend a byte-order mark.
+    text = read_text(path, what="data file", error=DataError, max_bytes=MAX_DATA_BYTES, encoding="utf-8-sig")
     if not text.strip():
         raise DataError(f"{path}: the file is empty")
     first, _, body = text.partition("\n")
@@ -398,8 +395,10 @@ def _read_npz(path: Path) -> Trajectory:
     try:
         with np.load(path, allow_pickle=False) as archive:
             data = {key: archive[key] for key in archive.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise DataError(f"cannot read {path} as an NPZ archive: {exc}") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, MemoryError) as exc:
+        # (MemoryError: a header that claims more than the machine has, e.g. 8 TB)
+        reason = str(exc).splitlines()[0] if str(exc) else repr(exc)
+        raise DataError(f"cannot read {path} as an NPZ archive: {reason}") from None
     unknown = sorted(set(data) - set(_NPZ_KEYS))
     if unknown:
         raise DataError(f"{path}: unknown array {unknown[0]!r}; expected t, u, y and/or x, optional interval")

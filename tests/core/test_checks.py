@@ -27,9 +27,31 @@ def test_stable_unstable_and_marginal():
     assert is_hurwitz(np.zeros((0, 0)))
 
 
-def test_the_margin_is_relative_to_the_norm():
+def test_the_verdict_does_not_depend_on_how_far_the_fast_modes_lie():
+    # Before: a slow eigenvalue within 1e-9 ||A|| of the axis was "marginal", so a stiff loop (fast modes at
+    # -1e12) with a slow mode at -500 was unstable. Now each eigenvalue is judged by its own accuracy.
     assert is_hurwitz(np.diag([-1e12, -2 * HURWITZ_RTOL * 1e12]))
-    assert not is_hurwitz(np.diag([-1e12, -0.5 * HURWITZ_RTOL * 1e12]))
+    assert is_hurwitz(np.diag([-1e12, -0.5 * HURWITZ_RTOL * 1e12]))
+    assert is_hurwitz(np.diag([-1e12, -0.5]))
+    # ... but what round-off of a matrix of that size could produce is still not stable
+    assert not is_hurwitz(np.diag([-1e12, -1e-6]))
+    assert not is_hurwitz(np.diag([-1e9, 0.0])) and not is_hurwitz(np.diag([-1e9, 1e-12]))
+    oscillator = np.zeros((3, 3))
+    oscillator[:2, :2] = [[0.0, 1.0], [-1.0, 0.0]]
+    oscillator[2, 2] = -1e9
+    assert not is_hurwitz(oscillator)  # an undamped pair beside a fast mode
+    assert not is_hurwitz(np.array([[0.0, 1.0], [0.0, 0.0]]))  # a Jordan block at 0
+    assert not is_hurwitz(np.array([[np.inf, 0.0], [0.0, -1.0]]))
+
+
+@pytest.mark.parametrize("eps", [1e-2, 1e-6, 1e-8, 1e-10])
+def test_the_paper_plant_under_Kbar_is_stable_at_every_small_eps(chow_kokotovic, eps):
+    from sptoolbox.reference import closed_loop, slow_lqr, slow_to_full_gain
+
+    s, d = chow_kokotovic.system.with_eps(eps), chow_kokotovic.design
+    A = closed_loop(s, slow_to_full_gain(s, slow_lqr(s, d.Q, d.R).K))
+    assert np.max(np.linalg.eigvals(A).real) == pytest.approx(-0.5346, abs=3e-3)  # -0.5368 at eps = 0.01
+    assert is_hurwitz(A)
 
 
 def test_eigenvalues_use_the_same_rule():

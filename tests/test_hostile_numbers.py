@@ -1,0 +1,66 @@
+"""Numbers that are not numbers, or not floats: one-line errors, exit status 2 (a campaign found tracebacks).
+
+An integer literal beyond every float (1 followed by 400 zeros) in a matrix, eps, a scalar Q, x0 or a gain file;
+booleans where numbers belong (``true`` is not 1); qsize's q range and learning error beyond what the solves
+survive.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from sptoolbox.cli import main
+from sptoolbox.models import CATALOGUE
+
+BIG = "1" + "0" * 400
+
+
+def _model(tmp_path, name, mutate):
+    data = copy.deepcopy(CATALOGUE["chow-kokotovic"])
+    mutate(data)
+    path = tmp_path / name
+    path.write_text(json.dumps(data).replace('"__BIG__"', BIG))
+    return path
+
+
+@pytest.mark.parametrize(("name", "mutate", "message"), [
+    ("bigA.json", lambda d: d["A11"][0].__setitem__(0, "__BIG__"),
+     "A11 has an entry too large for a floating-point number"),
+    ("bigeps.json", lambda d: d.__setitem__("eps", "__BIG__"), "eps must be a finite number > 0; found an integer "
+     "too large for a float"),
+    ("bigQ.json", lambda d: d["design"].__setitem__("Q", "__BIG__"), "Q is too large for a floating-point number"),
+    ("bigx0.json", lambda d: d["design"].__setitem__("x0", ["__BIG__", 0, 0, 0]),
+     "x0 has an entry too large for a floating-point number"),
+    ("boolA.json", lambda d: d["A11"][0].__setitem__(0, True), "A11 must be a numeric matrix; found the boolean True"),
+    ("boolQ.json", lambda d: d["design"].__setitem__("Q", True), "Q must be a number or a matrix; found True"),
+])
+def test_model_files(capsys, tmp_path, name, mutate, message):
+    path = _model(tmp_path, name, mutate)
+    assert main(["reference", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: ") and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('{"K": [[%s, 1.0]]}' % BIG, "K has an entry too large for a floating-point number"),
+    ('{"K": [[true, 1.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
+    ('{"K": [["3.1", 2.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
+])
+def test_gain_files(capsys, tmp_path, text, message):
+    gain = tmp_path / "K.json"
+    gain.write_text(text)
+    assert main(["certify", "chow-kokotovic", "--gain", str(gain)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--q-max", "1e200"], "--q-max 1e+200: at most 1e+12"),
+    (["--learning-error", "1e200"], "--learning-error must be 'exact-slow' or a number in [0, 1e+12]"),
+])
+def test_qsize_ranges(capsys, argv, message):
+    assert main(["qsize", "chow-kokotovic", *argv]) == 2
+    assert message in capsys.readouterr().err
