@@ -97,13 +97,39 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
             raise
         print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return EXIT_FAILED
+    except Terminated:
+        print("error: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
 
 
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread on SIGTERM, so that it unwinds like Ctrl-C: temporary files removed, worker
+    processes ended (a KeyboardInterrupt, so the same ``finally`` and ``except BaseException`` clean-ups run)."""
+
+
+# Exit status on SIGTERM: 128 + 15, what a shell reports for a process the signal ended.
+EXIT_TERMINATED = 143
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sptoolbox`` console script (and of ``python -m sptoolbox``)."""
+    import signal
+    import threading
+
     parser = build_parser()
     args = parser.parse_args(argv)
-    return _run(args.func, args)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _run(args.func, args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

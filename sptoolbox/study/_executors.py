@@ -9,6 +9,7 @@ exploration seed), so the rows are the same whatever runs them and in whatever o
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import sys
 import time
@@ -106,8 +107,29 @@ def open_executor(workers: int | None = None, scheduler: str | None = None, *,
         with SerialExecutor() as ex:
             yield ex
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=_process_context()) as ex:
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=_process_context())
+    try:
         yield ex
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM) or failed: do not wait for the queued tasks, and end the workers, which would
+        # otherwise outlive this process (blocked on their task queue, holding the caller's pipes).
+        _stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
+
+
+def _stop_pool(ex: ProcessPoolExecutor, grace: float = 5.0) -> None:
+    """Cancel what has not started, terminate the worker processes, and reap them."""
+    processes = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            proc.join(grace)
+            if proc.is_alive():
+                proc.kill()
 
 
 def describe_executor(executor: Executor) -> str:
