@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import json
 
+import numpy as np
 import pytest
 
 from sptoolbox.cli import main
@@ -45,7 +46,7 @@ def test_model_files(capsys, tmp_path, name, mutate, message):
 
 
 @pytest.mark.parametrize(("text", "message"), [
-    ('{"K": [[%s, 1.0]]}' % BIG, "K has an entry too large for a floating-point number"),
+    ('{"K": [[' + BIG + ', 1.0]]}', "K has an entry too large for a floating-point number"),
     ('{"K": [[true, 1.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
     ('{"K": [["3.1", 2.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
 ])
@@ -64,3 +65,26 @@ def test_gain_files(capsys, tmp_path, text, message):
 def test_qsize_ranges(capsys, argv, message):
     assert main(["qsize", "chow-kokotovic", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("arrays", "message"), [
+    ({"interval": np.array(True)}, "array 'interval' holds booleans; expected real numbers"),
+    ({"interval": np.array("0.01")}, "array 'interval' holds strings"),
+    ({"u": np.zeros((5, 1), dtype=complex)}, "array 'u' holds complex numbers"),
+    ({"y": np.ones((5, 2)) + 1j}, "array 'y' holds complex numbers"),
+])
+def test_npz_records_hold_real_numbers_only(tmp_path, arrays, message):
+    from sptoolbox.errors import DataError
+    from sptoolbox.sim import Trajectory
+
+    base = {"t": np.arange(5) * 0.01, "u": np.zeros((5, 1)), "y": np.ones((5, 2))}
+    path = tmp_path / "d.npz"
+    np.savez(path, **{**base, **arrays})
+    with pytest.raises(DataError, match=message):
+        Trajectory.load(path)
+
+
+def test_gap_eps_list_refuses_an_empty_item(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["gap", "chow-kokotovic", "--eps", "0.1,,0.2"])
+    assert exc.value.code == 2 and "an empty item in '0.1,,0.2'" in capsys.readouterr().err

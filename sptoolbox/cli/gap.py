@@ -33,8 +33,12 @@ OUTPUT_FILES = {"csv": "gap.csv", "json": "gap.json", "figure": "gap.png"}
 
 
 def _eps_list(text: str) -> tuple[float, ...]:
+    items = text.split(",")
+    if len(items) > 1 and any(not v.strip() for v in items):
+        raise argparse.ArgumentTypeError(f"an empty item in {text!r}; expected comma-separated numbers > 0 "
+                                         "(e.g. 0.1,0.01)")
     try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
+        values = tuple(float(v) for v in items if v.strip())
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated numbers > 0 (e.g. 0.1,0.01), got {text!r}") from None

@@ -405,14 +405,17 @@ def _read_npz(path: Path) -> Trajectory:
     for key in ("t", "u"):
         if key not in data:
             raise DataError(f"{path}: no array {key!r} in the archive")
+    for key, arr in data.items():
+        # Real numbers only: numpy would read True as 1 s, "0.01" as 0.01 and drop an imaginary part unasked.
+        if arr.dtype.kind not in "iuf":
+            what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "strings"}.get(arr.dtype.kind,
+                                                                                              f"dtype {arr.dtype}")
+            raise DataError(f"{path}: array {key!r} holds {what}; expected real numbers")
     interval = data.get("interval")
     if interval is not None:
         if interval.shape != ():
             raise DataError(f"{path}: interval must be a scalar; got shape {interval.shape}")
-        try:
-            interval = float(interval)
-        except (TypeError, ValueError):
-            raise DataError(f"{path}: interval is not a number: {interval!r}") from None
+        interval = float(interval)
     try:
         return Trajectory(t=data["t"], u=data["u"], y=data.get("y"), x=data.get("x"), interval=interval)
     except DataError as exc:

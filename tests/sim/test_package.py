@@ -49,7 +49,7 @@ def test_trajectory_imports_no_model_or_simulator():
 
     graph = grimp.build_graph("sptoolbox")
     assert graph.find_modules_directly_imported_by("sptoolbox.sim._trajectory") == {
-        "sptoolbox.errors", "sptoolbox._core._io", "sptoolbox._core._checks"}
+        "sptoolbox.errors", "sptoolbox._core._io", "sptoolbox._core._checks", "sptoolbox._core._input"}
     code = (
         "import sys, sptoolbox.learn; "
         "sys.exit(any(m.startswith(('sptoolbox.models', 'sptoolbox.sim')) for m in sys.modules))"

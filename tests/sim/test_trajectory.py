@@ -271,7 +271,7 @@ def test_csv_columns_map_in_index_order(tmp_path):
 def test_binary_csv(tmp_path):
     path = tmp_path / "bad.csv"
     path.write_bytes(b"\xff\xfe\x00\x81garbage")
-    with raises_one_line("cannot read"):
+    with raises_one_line("bad.csv: not UTF-8 text"):
         Trajectory.load(path)
 
 
