@@ -88,3 +88,18 @@ def test_gap_eps_list_refuses_an_empty_item(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["gap", "chow-kokotovic", "--eps", "0.1,,0.2"])
     assert exc.value.code == 2 and "an empty item in '0.1,,0.2'" in capsys.readouterr().err
+
+
+def test_an_initial_state_whose_cost_would_overflow_is_refused(capsys, tmp_path):
+    # Before: x0 = 1e200 gave J = "inf" (read as "does not stabilize") or "nan"
+    path = _model(tmp_path, "bigx0f.json", lambda d: d["design"].__setitem__("x0", [1e200, 0, 0, 0]))
+    assert main(["reference", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "x0 entries must be at most 1e+100 in size (found 1e+200)" in err and len(err.strip().splitlines()) == 1
+    from sptoolbox.errors import ModelError
+    from sptoolbox.models import load_model
+    from sptoolbox.reference import slow_gain_cost
+
+    plant = load_model("chow-kokotovic")
+    with pytest.raises(ModelError, match="x0 is too large for the cost"):
+        slow_gain_cost(plant.system, [[3.16, 2.0]], np.eye(2), np.eye(1), x0=[1e200, 0, 0, 0])

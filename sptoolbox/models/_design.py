@@ -17,6 +17,10 @@ from ._sp import SingularlyPerturbedSystem
 __all__ = ["Design", "Plant"]
 
 
+#: The largest initial-state entry a design accepts: x0 x0' and the costs x0' P x0 stay far from overflow.
+X0_LIMIT = 1e100
+
+
 @dataclass(frozen=True, eq=False)
 class Design:
     """LQR design weights and initial data for an SP plant (coordinates ``[y; z]``).
@@ -74,6 +78,10 @@ class Design:
         if x0 is not None:
             x0 = as_vector(x0, "x0")
             check_length(x0, n, "x0")
+            if float(np.max(np.abs(x0), initial=0.0)) > X0_LIMIT:
+                # (x0 x0' and the costs x0' P x0 would overflow, reading as "inf": unstable, or "nan")
+                raise ModelError(f"x0 entries must be at most {X0_LIMIT:g} in size (found {np.max(np.abs(x0)):.3g}); "
+                                 "the cost scales as |x0|^2, so scale x0 down and the cost up")
         K0 = values.get("K0")
         if K0 is not None:
             K0 = as_matrix(K0, "K0")

@@ -10,6 +10,7 @@ import scipy.linalg as sla
 from .._core._checks import check_length, is_hurwitz
 from ..errors import DimensionError, ModelError
 from ..models import SingularlyPerturbedSystem
+from ..models._design import X0_LIMIT
 
 __all__ = ["closed_loop", "cost_of_gain", "lti_gain_cost", "slow_gain_cost", "slow_to_full_gain"]
 
@@ -39,13 +40,25 @@ def _initial_weight(n: int, x0: Any, S0: Any) -> np.ndarray:
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float).ravel()
         check_length(x0, n, "x0")
+        if not np.all(np.isfinite(x0)):
+            raise ModelError("x0 has a non-finite entry (NaN or inf)")
+        # (|x0| ~ 1e200 would make x0 x0' overflow, and the cost read as "inf", i.e. unstable, or "nan")
+        if float(np.max(np.abs(x0), initial=0.0)) > _X0_LIMIT:
+            raise ModelError(f"x0 is too large for the cost (max |x0_i| = {np.max(np.abs(x0)):.3g}, at most "
+                             f"{_X0_LIMIT:g}): the cost scales as |x0|^2, so compute it for x0 / c and multiply by c^2")
         return np.outer(x0, x0)
     if S0 is not None:
         S0 = np.asarray(S0, dtype=float)
         if S0.shape != (n, n):
             raise DimensionError(f"Incompatible dimensions of S0; expected {(n, n)} but found {S0.shape}")
+        if not np.all(np.isfinite(S0)):
+            raise ModelError("S0 has a non-finite entry (NaN or inf)")
         return S0
     return np.eye(n)
+
+
+# The largest initial-state entry a cost accepts (the designs' limit): x0 x0' and x0' P x0 stay far from overflow.
+_X0_LIMIT = X0_LIMIT
 
 
 def cost_of_gain(
