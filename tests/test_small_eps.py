@@ -51,3 +51,22 @@ def test_a_stiff_random_plant_has_a_finite_cost_that_matches_a_scaled_lyapunov_s
     P = scipy.linalg.solve_continuous_lyapunov(Ab.T, -(D @ W @ D))
     xb = np.linalg.solve(D, x0)
     assert J == pytest.approx(float(xb @ P @ xb), rel=1e-6)
+
+
+def test_the_pbh_tests_are_scale_invariant_too(capsys):
+    # Before: at eps = 3e-9 the full plant was "not stabilizable: the mode 0+0j cannot be moved by the input"
+    ref = _json(capsys, "reference", "chow-kokotovic", "--eps", "3e-9", "--json")
+    assert ref["J_full"] == pytest.approx(7.29505, rel=1e-4)
+
+
+@pytest.mark.parametrize("eps", ["1e-300", "1e-11"])
+def test_an_eps_too_small_for_double_precision_is_refused_with_the_reason(capsys, eps):
+    assert main(["reference", "chow-kokotovic", "--eps", eps]) == 2
+    err = capsys.readouterr().err
+    assert "is below 1e-10: the fast block A22 / eps is then too stiff for double precision" in err
+
+
+def test_a_network_coupling_has_no_such_floor():
+    from sptoolbox.models import load_model
+
+    assert load_model("network25").with_eps(1e-12).network.eps == pytest.approx(1e-12)

@@ -99,3 +99,18 @@ def check_eps(eps: Any) -> float:
     if not np.isfinite(value) or value <= 0:
         raise ModelError(f"eps must be a finite number > 0; found {value}")
     return value
+
+
+def check_sp_eps(eps: Any) -> float:
+    """:func:`check_eps` for a singularly perturbed plant, whose full model is computed at eps: at least
+    :data:`EPS_MIN` (a network's coupling eps has no such floor: it is not stiff)."""
+    value = check_eps(eps)
+    if value < EPS_MIN:
+        raise ModelError(f"eps = {value:g} is below {EPS_MIN:g}: the fast block A22 / eps is then too stiff for double "
+                         "precision (its modes are 1e10 times faster than the slow ones); use the reduced model "
+                         "(eps -> 0) instead")
+    return value
+
+
+#: The smallest eps the full plant is computed at (below it A22 / eps is too stiff for double precision).
+EPS_MIN = 1e-10

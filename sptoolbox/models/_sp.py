@@ -17,7 +17,7 @@ import numpy as np
 
 from .._core._checks import hurwitz_margin, is_hurwitz, unstable_modes
 from ..errors import AssumptionError, ModelError
-from ._checks import as_matrix, check_eps, check_shape, check_square
+from ._checks import as_matrix, check_eps, check_shape, check_sp_eps, check_square
 from ._lti import LTISystem
 from ._split import as_lti, split_coordinates
 
@@ -80,7 +80,7 @@ class SingularlyPerturbedSystem:
         m = B1.shape[1]
         B2 = as_matrix(self.B2, "B2")
         check_shape(B2, (nf, m), "B2", "one row per fast state, as many columns as B1")
-        eps = check_eps(self.eps)
+        eps = check_sp_eps(self.eps)
         margin = hurwitz_margin(A22)
         if not is_hurwitz(A22, margin):
             modes = unstable_modes(np.linalg.eigvals(A22), float(np.linalg.norm(A22, 1)))

@@ -38,12 +38,24 @@ def _uncontrollable_mode(A: np.ndarray, B: np.ndarray, *, closed: bool) -> compl
     """First eigenvalue with Re >= 0 (or > 0 when not ``closed``) failing the PBH rank test."""
     n = A.shape[0]
     scale = max(1.0, np.linalg.norm(A, 2), np.linalg.norm(B, 2) if B.size else 0.0)
+    del scale  # (the tolerances below are relative to each mode and each row, not to ||A||, which grows as 1/eps)
+    # Balance first (D^-1 A D, D^-1 B: the same modes, the same rank test), so that a stiff plant's 1/eps rows and
+    # columns are brought to the size of the others.
+    try:
+        _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+        A, B = A * (d[None, :] / d[:, None]), B / d[:, None]
+    except (ValueError, np.linalg.LinAlgError):  # pragma: no cover
+        pass
     for lam in np.linalg.eigvals(A):
-        tol_re = 1e-9 * scale
+        tol_re = 1e-9 * max(1.0, abs(lam))
         if (lam.real >= -tol_re) if closed else (lam.real > tol_re):
             M = np.hstack([A - lam * np.eye(n), B])
+            # Rows scaled to unit norm (the rank is unchanged): a stiff plant's fast rows, of size 1/eps, must not
+            # set the tolerance for its slow ones (at eps = 1e-9 every slow mode looked uncontrollable).
+            norms = np.linalg.norm(M, axis=1)
+            M = M / np.where(norms > 0, norms, 1.0)[:, None]
             sv = np.linalg.svd(M, compute_uv=False)
-            if sv[-1] <= 1e-9 * scale:
+            if sv[-1] <= 1e-9 * np.sqrt(n):
                 return complex(lam)
     return None
 
