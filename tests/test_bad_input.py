@@ -240,7 +240,7 @@ CASES: list[Case] = [
     Case("model-truncated-json", text(json.dumps(CK)[:120], "p.json"), r"not valid JSON \(.* at line 1, column",
          ModelFileError),
     Case("model-truncated-toml", text(dumps_toml(CK)[:60], "p.toml"), r"not valid TOML", ModelFileError),
-    Case("model-not-utf8", text(b"\xff\xfe kind", "p.toml"), r"cannot read the file", ModelFileError),
+    Case("model-not-utf8", text(b"\xff\xfe kind", "p.toml"), r"p\.toml: not UTF-8 text", ModelFileError),
     Case("model-unknown-extension", text("x", "p.yaml"), r"unknown model-file extension '\.yaml'; expected \.toml or",
          ModelFileError),
     M("model-top-level-list", [1, 2], r"must hold a table/object at the top level"),
@@ -318,7 +318,7 @@ CASES: list[Case] = [
     M("design-file-is-a-network", net(), r"clustered[_ ]network", ModelError,  # was an AttributeError traceback
       command=("learn", "chow-kokotovic", "--data", "{data}", "--design", "{file}"), api=api_design),
     # ---- data files for `learn SYSTEM --data FILE`
-    D("data-missing-file", nothing("data.csv"), r"cannot read .*data\.csv: no such file"),
+    D("data-missing-file", nothing("data.csv"), r"data\.csv: no such file"),
     D("data-unknown-extension", text("t,y1\n", "data.txt"), r"extension '\.txt'; use \.csv or \.npz"),
     D("data-empty", text("", "data.csv"), r"data\.csv: the file is empty"),
     D("data-header-only", text("t,y1,y2,u1\n", "data.csv"), r"data\.csv: the file has a header but no data rows"),
@@ -346,7 +346,7 @@ CASES: list[Case] = [
     D("data-truncated-mid-row", text("t,y1,y2,u1\n0,1,2,0\n0.001,1,2,0\n0.002,1", "data.csv"),
       r"line 4: the file does not end with a newline"),
     D("data-one-row", text("t,y1,y2,u1\n0,1,2,0\n", "data.csv"), r"a trajectory needs at least 2 time stamps; got 1"),
-    D("data-not-utf8", text(b"\xff\xfe\x00garbage", "data.csv"), r"cannot read .*data\.csv: 'utf-8' codec"),
+    D("data-not-utf8", text(b"\xff\xfe\x00garbage", "data.csv"), r"data\.csv: not UTF-8 text"),
     D("data-too-few-y-columns", csv(lambda h, tab: (["t", "y1", "u1"], tab[:, [0, 1, 3]])),  # was "Q has shape"
       r"the data have 1 y column\(s\) \(y1\.\.y1\) but the design has 2 slow states \(Q is 2 x 2\): expected "
       r"columns y1\.\.y2"),

@@ -29,7 +29,8 @@ _KINDS = {stat.S_IFIFO: "a FIFO (named pipe)", stat.S_IFCHR: "a character device
 
 
 def check_readable(path: str | os.PathLike[str], *, what: str, error: type[SptoolboxError],
-                   max_bytes: int = MAX_MODEL_BYTES, missing: str = "no such file") -> Path:
+                   max_bytes: int = MAX_MODEL_BYTES, missing: str = "no such file",
+                   expected: str | None = None) -> Path:
     """``path`` as a Path once it is known to be a regular file of at most ``max_bytes``; else ``error``.
 
     Parameters
@@ -42,6 +43,9 @@ def check_readable(path: str | os.PathLike[str], *, what: str, error: type[Sptoo
     max_bytes : int
     missing : str
         The message for a path that does not exist.
+    expected : str, optional
+        What the message says was expected instead of a directory, FIFO or device (default ``"a regular <what>"``),
+        e.g. ``"a .toml or .json model file"``.
     """
     p = Path(path)
     try:
@@ -52,16 +56,17 @@ def check_readable(path: str | os.PathLike[str], *, what: str, error: type[Sptoo
         raise error(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
     if not stat.S_ISREG(st.st_mode):
         kind = _KINDS.get(stat.S_IFMT(st.st_mode), "not a regular file")
-        raise error(f"{path}: is {kind}; expected a regular {what}")
+        raise error(f"{path}: is {kind}; expected {expected or 'a regular ' + what}")
     if st.st_size > max_bytes:
         raise error(f"{path}: {st.st_size:,} bytes, more than the {max_bytes:,} a {what} may have")
     return p
 
 
 def read_text(path: str | os.PathLike[str], *, what: str, error: type[SptoolboxError],
-              max_bytes: int = MAX_MODEL_BYTES, encoding: str = "utf-8", missing: str = "no such file") -> str:
+              max_bytes: int = MAX_MODEL_BYTES, encoding: str = "utf-8", missing: str = "no such file",
+              expected: str | None = None) -> str:
     """The text of a regular file of at most ``max_bytes`` (see :func:`check_readable`), decoded as ``encoding``."""
-    p = check_readable(path, what=what, error=error, max_bytes=max_bytes, missing=missing)
+    p = check_readable(path, what=what, error=error, max_bytes=max_bytes, missing=missing, expected=expected)
     try:
         with open(p, "rb") as fh:
             raw = fh.read(max_bytes + 1)  # (bounded even if the file grows after the check)

@@ -18,17 +18,23 @@ __all__ = ["as_matrix", "as_vector", "check_shape", "check_square", "first_boole
 
 def first_boolean(value: Any) -> bool | None:
     """The first boolean found in a (nested) value, or None (``true`` in a model file is not the number 1)."""
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
+    found = _first_leaf(value, (bool, np.bool_), "b")
+    return None if found is None else bool(found)
+
+
+def _first_leaf(value: Any, types: tuple[type, ...], kinds: str) -> Any:
+    """The first item of one of ``types`` (or, in an array, of a dtype kind in ``kinds``) in a nested value."""
+    if isinstance(value, types):
+        return value
     if isinstance(value, np.ndarray):
-        if value.dtype.kind == "b":
-            return bool(value.flat[0]) if value.size else None
+        if value.dtype.kind in kinds:
+            return value.flat[0] if value.size else None
         if value.dtype.kind != "O":
             return None
         value = value.ravel().tolist()
     if isinstance(value, list | tuple):
         for item in value:
-            found = first_boolean(item)
+            found = _first_leaf(item, types, kinds)
             if found is not None:
                 return found
     return None
@@ -60,20 +66,7 @@ def first_text(value: Any) -> str | bytes | None:
     numpy converts numeric strings (``"0.4"``) to floats without complaint; a model file that quotes its numbers
     is malformed (and ``eps = "0.01"`` is refused already), so matrices refuse them too instead of guessing.
     """
-    if isinstance(value, str | bytes):
-        return value
-    if isinstance(value, np.ndarray):
-        if value.dtype.kind in "US":
-            return value.flat[0] if value.size else None
-        if value.dtype.kind != "O":
-            return None
-        value = value.ravel().tolist()
-    if isinstance(value, list | tuple):
-        for item in value:
-            found = first_text(item)
-            if found is not None:
-                return found
-    return None
+    return _first_leaf(value, (str, bytes), "US")
 
 
 def as_matrix(value: Any, name: str) -> np.ndarray:

@@ -32,7 +32,8 @@ def load_gain(path: str | os.PathLike[str]) -> np.ndarray:
     ModelFileError
         Missing or unreadable file, unknown extension, no ``K``, or a ``K`` that is not a numeric matrix.
     """
-    p = check_readable(path, what="gain file", error=ModelFileError, missing="no such gain file")
+    p = check_readable(path, what="gain file", error=ModelFileError, missing="no such gain file",
+                       expected="a .json or .npz gain file")
     suffix = p.suffix.lower()
     if suffix == ".json":
         data = loads_json(read_text(p, what="gain file", error=ModelFileError), source=str(path),

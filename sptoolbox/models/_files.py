@@ -265,7 +265,8 @@ def load_model(
     path = Path(key)
     missing = f"no such file or built-in example (built-ins: {', '.join(sorted(CATALOGUE))})"
     # A regular file of bounded size (a FIFO, a device or a directory is refused before it is opened)
-    check_readable(path, what="model file", error=ModelFileError, missing=missing)
+    check_readable(path, what="model file", error=ModelFileError, missing=missing,
+                   expected="a .toml or .json model file")
     suffix = path.suffix.lower()
     # The extension first: an empty or binary file of another kind (data.csv, K.npz) is not a model file at all.
     if suffix not in (".toml", ".json"):

@@ -233,7 +233,8 @@ class Trajectory:
         """
         path = Path(path)
         suffix = _suffix(path)
-        check_readable(path, what="data file", error=DataError, max_bytes=MAX_DATA_BYTES)
+        check_readable(path, what="data file", error=DataError, max_bytes=MAX_DATA_BYTES,
+                       expected="a .csv or .npz data file")
         return _read_csv(path) if suffix == ".csv" else _read_npz(path)
 
     def _columns(self) -> tuple[list[str], np.ndarray]:

@@ -30,7 +30,7 @@ def test_a_fifo_is_refused_without_being_opened(tmp_path, reader):
     fifo = tmp_path / name
     os.mkfifo(fifo)  # opening it for reading would block forever: the test would hang, not fail
     error = DataError if reader == "data" else ModelFileError
-    with pytest.raises(error, match=f"{name}: is a FIFO \\(named pipe\\); expected a regular"):
+    with pytest.raises(error, match=f"{name}: is a FIFO \\(named pipe\\); expected a "):
         {"model": load_model, "gain": load_gain, "data": Trajectory.load}[reader](fifo)
 
 
@@ -38,7 +38,7 @@ def test_a_fifo_is_refused_without_being_opened(tmp_path, reader):
 def test_a_link_to_a_device_is_refused(tmp_path):
     link = tmp_path / "z.json"
     link.symlink_to("/dev/zero")
-    with pytest.raises(ModelFileError, match="z.json: is a character device; expected a regular model file"):
+    with pytest.raises(ModelFileError, match="z.json: is a character device; expected a .toml or .json model file"):
         load_model(link)
 
 
