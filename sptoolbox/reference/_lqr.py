@@ -37,8 +37,7 @@ class LQRSolution:
 def _uncontrollable_mode(A: np.ndarray, B: np.ndarray, *, closed: bool) -> complex | None:
     """First eigenvalue with Re >= 0 (or > 0 when not ``closed``) failing the PBH rank test."""
     n = A.shape[0]
-    scale = max(1.0, np.linalg.norm(A, 2), np.linalg.norm(B, 2) if B.size else 0.0)
-    del scale  # (the tolerances below are relative to each mode and each row, not to ||A||, which grows as 1/eps)
+    # The tolerances below are relative to each mode and each row, not to ||A||, which grows as 1/eps.
     # Balance first (D^-1 A D, D^-1 B: the same modes, the same rank test), so that a stiff plant's 1/eps rows and
     # columns are brought to the size of the others.
     try:
