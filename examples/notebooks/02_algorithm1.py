@@ -19,12 +19,11 @@ def _():
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from sptoolbox.experiment import LearningSettings, default_record
+    from sptoolbox.experiment import LearningSettings
     from sptoolbox.models import load_model
-    from sptoolbox.reference import slow_lqr
     from sptoolbox.study import atlas_floor, classify_run
 
-    return LearningSettings, atlas_floor, classify_run, default_record, load_model, mo, np, plt, slow_lqr
+    return LearningSettings, atlas_floor, classify_run, load_model, mo, np, plt
 
 
 @app.cell
@@ -61,11 +60,11 @@ def _(mo):
 
 
 @app.cell
-def _(LearningSettings, atlas_floor, band_top, classify_run, discard, eps, intervals, load_model, seed, slow_lqr):
+def _(LearningSettings, atlas_floor, band_top, classify_run, discard, eps, intervals, load_model, seed):
     plant = load_model("chow-kokotovic").with_eps(eps.value)
-    s, d = plant.system, plant.design
-    Kbar = slow_lqr(s, d.Q, d.R).K
+    s = plant.system
     floor = atlas_floor(plant)
+    Kbar = floor.Kbar
     top = float(band_top.value)
     settings = LearningSettings(n_intervals=intervals.value, band=(top / 10, top), seed=int(seed.value),
                                 discard=None if discard.value == "auto" else float(discard.value),

@@ -64,6 +64,8 @@ class AtlasFloor(NamedTuple):
     K_exact: np.ndarray | None
     #: Why ``K(eps)`` could not be computed (first line), or None.
     error: str | None
+    #: ``Kbar``, shape (m, n_slow): the gain the floor is measured from (and runs are judged against).
+    Kbar: np.ndarray
 
 
 def atlas_floor(plant: Any) -> AtlasFloor:
@@ -77,9 +79,9 @@ def atlas_floor(plant: Any) -> AtlasFloor:
         K_exact = gain_perturbation(s, d.Q, d.R).K_exact
     except Exception as exc:  # (a plant without a converging exact slow model: the floor falls back to eps)
         return AtlasFloor(float(s.eps), "eps (the exact slow model K(eps) could not be computed)", None,
-                          _first_line(exc))
+                          _first_line(exc), Kbar)
     return AtlasFloor(2.0 * _rel(K_exact, Kbar),
-                      "twice the O(eps) gap ||K(eps) - Kbar|| / ||Kbar|| of the exact slow model", K_exact, None)
+                      "twice the O(eps) gap ||K(eps) - Kbar|| / ||Kbar|| of the exact slow model", K_exact, None, Kbar)
 
 
 def classify_run(plant: Any, settings: Any, *, Kbar: Any, tolerance: float) -> dict[str, Any]:
@@ -267,7 +269,7 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     """
     from ..experiment import LearningSettings
     from ..experiment._registry import learner_spec
-    from ..reference import full_lqr, low_frequency_gain, slow_lqr
+    from ..reference import full_lqr, low_frequency_gain
 
     if hasattr(plant, "network"):
         raise StudyError(f"atlas takes a singularly perturbed or LTI plant (Algorithm 1); {plant.name} is a "
@@ -291,10 +293,9 @@ def atlas(plant: Any, *, band_ratios: Sequence[float] = DEFAULT_BAND_RATIOS,
     learner_spec(plant, "slow").prepare(plant, LearningSettings(), {})
     s, d = plant.system, plant.design
     fb = float(s.fast_bandwidth)
-    Kbar = slow_lqr(s, d.Q, d.R).K
+    tolerance, rule, K_exact, floor_error, Kbar = atlas_floor(plant)
     refs: dict[str, Any] = {"Kbar": Kbar.tolist()}
     notes: list[str] = []
-    tolerance, rule, K_exact, floor_error = atlas_floor(plant)
     if K_exact is not None:
         refs.update(K_exact=K_exact.tolist(), K_exact_rel=_rel(K_exact, Kbar))
     else:
