@@ -83,9 +83,18 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
             if not args.debug:
                 warnings.showwarning = _show_warning
             return func(args)
+    except BrokenPipeError:
+        # The reader of stdout went away mid-output (`| head -1`); see _flush_stdout.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except (SptoolboxError, ValueError, OSError) as exc:
         if args.debug:
             raise
+        if isinstance(exc, OSError) and exc.filename is None and _is_stdout_error(exc):
+            print(f"error: cannot write standard output: {exc.strerror}", file=sys.stderr)
+            return EXIT_FAILED
         # A missing optional extra is bad input too: the user can fix it (the message says how).
         is_bad_input = isinstance(exc, ValueError | FileNotFoundError | IsADirectoryError | PermissionError
                                   | ImportError)
@@ -103,6 +112,14 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+
+
+def _is_stdout_error(exc: OSError) -> bool:
+    """Whether an OSError without a file name is a failed write to stdout (every file the toolbox writes is named
+    in its errors, so an unnamed ENOSPC / EIO / EFBIG is stdout's)."""
+    import errno
+
+    return exc.errno in (errno.ENOSPC, errno.EIO, errno.EFBIG, errno.EDQUOT)
 
 
 class Terminated(KeyboardInterrupt):
@@ -125,11 +142,58 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    if not _stdout_open():
+        # `sptoolbox ... >&-`: print() to a closed stdout is silently a no-op, so the results would be lost.
+        print("error: standard output is closed; redirect it to a file (or to /dev/null to discard the results)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return _run(args.func, args)
+        status = _run(args.func, args)
+        return _flush_stdout(status, args.debug)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+# Exit status when the reader of stdout went away (`sptoolbox ... | head -1`): 128 + SIGPIPE, as a C tool reports.
+EXIT_BROKEN_PIPE = 141
+
+
+def _stdout_open() -> bool:
+    """Whether standard output can take the results (Python sets ``sys.stdout`` to None when fd 1 is closed)."""
+    import os
+
+    if sys.stdout is None:
+        return False
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a replaced stream (pytest's capture, io.StringIO): usable
+        return True
+    try:
+        os.fstat(fd)
+    except OSError:
+        return False
+    return True
+
+
+def _flush_stdout(status: int, debug: bool) -> int:
+    """Flush stdout now, so that a failed write (disk full, broken pipe) is reported instead of lost at exit."""
+    import os
+
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader stopped reading: not an error of ours. Point stdout at /dev/null so that the interpreter's own
+        # flush at exit does not print a traceback.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        if debug:
+            raise
+        print(f"error: cannot write standard output: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FAILED
+    return status
