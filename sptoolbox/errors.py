@@ -5,7 +5,8 @@ Every exception subclasses both :class:`SptoolboxError` and a builtin
 so callers can catch either. The CLI maps ``ValueError`` subclasses to exit
 status 2 ("bad input") and ``RuntimeError`` subclasses to exit status 1
 ("the computation failed"); :class:`MissingExtraError` (an ``ImportError``: an optional extra is not installed)
-is bad input too. The warnings (:class:`SptoolboxWarning` and its subclasses) say that a result
+is bad input too; :class:`WriteError` (an ``OSError``: a full disk, a failing filesystem) is exit status 1. The
+warnings (:class:`SptoolboxWarning` and its subclasses) say that a result
 was computed but should not be trusted as it stands; the CLI prints each as one ``warning:`` line.
 """
 
@@ -23,6 +24,7 @@ __all__ = [
     "DataError",
     "RankError",
     "OutputError",
+    "WriteError",
     "NotFittedError",
     "ComputationError",
     "ConvergenceError",
@@ -67,6 +69,12 @@ class RankError(DataError):
 class OutputError(SptoolboxError, ValueError):
     """An output file cannot be written as asked: it exists (and overwriting was not allowed), or its folder
     is missing."""
+
+
+class WriteError(SptoolboxError, OSError):
+    """An output file could not be written although the request was valid: the disk is full, the filesystem
+    failed or turned read-only while writing (an ``OSError``: exit status 1 on the CLI). The message names the
+    user's path, never the temporary file, which is removed."""
 
 
 class NotFittedError(SptoolboxError, ValueError, AttributeError):

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from sptoolbox.cli import main
-from sptoolbox.errors import ModelFileError
+from sptoolbox.errors import ModelFileError, WriteError
 from sptoolbox.models import load_model, save_model
 from sptoolbox.sim import Trajectory
 
@@ -105,7 +105,8 @@ def test_simulate_failing_mid_write_leaves_nothing_partial(capsys, tmp_path, mon
     argv = ["simulate", "chow-kokotovic", "--out", str(path), "--samples", "100"] + (["--force"] if existing else [])
     code, out, err = run(capsys, *argv)
     assert written, "the writer was not reached"
-    assert code == 1 and err == "error: [Errno 28] No space left on device\n"
+    # The message names the user's file, not the temporary one (which is gone).
+    assert code == 1 and err == f"error: cannot write {path}: No space left on device; nothing was written\n"
     assert only(tmp_path) == (["data.npz"] if existing else [])
     if existing:
         assert path.read_text() == PRECIOUS
@@ -170,8 +171,9 @@ def test_figure_failing_mid_write_leaves_nothing_partial(tmp_path, monkeypatch, 
         raise DiskFullError(28, "No space left on device")
 
     monkeypatch.setattr(Figure, "savefig", half_written)
-    with pytest.raises(DiskFullError):
+    with pytest.raises(WriteError, match=f"^cannot write {path}: No space left on device") as info:
         plot_convergence(history, path)
+    assert isinstance(info.value, OSError) and isinstance(info.value.__cause__, DiskFullError)
     assert only(tmp_path) == (["fig.png"] if existing else [])
     if existing:
         assert path.read_text() == PRECIOUS
@@ -199,7 +201,7 @@ def test_save_model_failing_mid_write_keeps_the_old_file(tmp_path, monkeypatch, 
             raise DiskFullError(28, "No space left on device")
 
     monkeypatch.setattr("sptoolbox._core._io.open", DiesHalfWay, raising=False)  # save_model writes through it
-    with pytest.raises(DiskFullError):
+    with pytest.raises(WriteError, match=f"^cannot write {path}: No space left on device"):
         save_model(plant, path, overwrite=True)
     monkeypatch.undo()
     assert path.read_text() == PRECIOUS and only(tmp_path) == [path.name]
@@ -224,3 +226,76 @@ def test_commands_without_an_output_option_write_nothing(capsys, tmp_path, monke
     assert code == 0, err
     json.loads(out)
     assert only(tmp_path) == ["K.json"]
+
+
+# --------------------------------------------------------------------------- checks before the computation
+@pytest.mark.parametrize("command", [
+    ["simulate", "chow-kokotovic", "--out", "{dir}/data.csv"],
+    ["gap", "chow-kokotovic", "--seeds", "0", "--out", "{dir}/gap"],
+    ["atlas", "chow-kokotovic", "--out", "{dir}/atlas"],
+])
+def test_an_unwritable_folder_is_refused_before_the_computation(capsys, tmp_path, monkeypatch, command):
+    # (access(2) is what reports a read-only filesystem too; the test stands in for one, as root ignores 0555)
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == tmp_path else real_access(p, mode))
+    monkeypatch.setattr("sptoolbox.models.load_model", fail_if_called)
+    code, out, err = run(capsys, *(a.format(dir=tmp_path) for a in command))
+    assert code == 2 and out == ""
+    assert err.startswith("error: cannot write ") and f"folder {tmp_path} is not writable" in err
+    assert only(tmp_path) == []
+
+
+@pytest.mark.parametrize("command,name", [
+    (["simulate", "chow-kokotovic", "--out", "{dir}/data.csv", "--force"], "data.csv"),
+    (["gap", "chow-kokotovic", "--seeds", "0", "--out", "{dir}", "--force"], "gap.json"),
+    (["atlas", "chow-kokotovic", "--out", "{dir}", "--force"], "atlas.png"),
+])
+def test_an_output_that_is_a_symbolic_link_is_refused_even_with_force(capsys, tmp_path, monkeypatch, command, name):
+    target = tmp_path / "elsewhere.txt"
+    target.write_text(PRECIOUS)
+    (tmp_path / name).symlink_to(target)
+    monkeypatch.setattr("sptoolbox.models.load_model", fail_if_called)
+    code, out, err = run(capsys, *(a.format(dir=tmp_path) for a in command))
+    assert code == 2 and "is a symbolic link (to " in err and "give the target's path" in err
+    assert (tmp_path / name).is_symlink() and target.read_text() == PRECIOUS
+
+
+def test_an_out_folder_that_is_a_link_to_a_folder_is_written_into(capsys, tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    code, out, err = run(capsys, "gap", "chow-kokotovic", "--seeds", "0", "--eps", "0.1,0.01", "--out",
+                         str(tmp_path / "link"))
+    assert code == 0, err
+    assert (tmp_path / "link").is_symlink() and {"gap.csv", "gap.json"} <= set(only(real))
+
+
+# --------------------------------------------------------------------------- several files: all or none
+@pytest.mark.parametrize("command,files", [
+    (["gap", "chow-kokotovic", "--seeds", "0", "--eps", "0.1,0.01"], ("gap.csv", "gap.png", "gap.json")),
+    (["atlas", "chow-kokotovic", "--seeds", "1", "--band-ratios", "0.1", "--intervals", "500"],
+     ("atlas.png", "atlas.json")),
+])
+def test_a_full_disk_at_the_last_file_leaves_none_and_a_rerun_works(capsys, tmp_path, monkeypatch, command, files):
+    # (files in the order they are written: the JSON last, so that it holds "out")
+    out_dir = tmp_path / "out"
+    real_fsync = os.fsync
+    calls = []
+
+    def full_at_the_last(fd: int) -> None:
+        calls.append(fd)
+        if len(calls) == len(files):
+            raise DiskFullError(28, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", full_at_the_last)
+    code, out, err = run(capsys, *command, "--out", str(out_dir))
+    assert len(calls) == len(files), "not every file was reached"
+    assert code == 1, err
+    assert err.strip().splitlines()[-1] == (f"error: cannot write {out_dir / files[-1]}: No space left on device; "
+                                            "nothing was written")
+    assert only(tmp_path) == [], "a file of the group, a temporary file or the folder was left"
+    monkeypatch.setattr(os, "fsync", real_fsync)
+    code, out, err = run(capsys, *command, "--out", str(out_dir))  # the rerun is not refused
+    assert code == 0, err
+    assert set(files) <= set(only(out_dir))

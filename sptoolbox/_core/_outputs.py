@@ -30,15 +30,34 @@ def check_output(path: str | os.PathLike[str], force: bool, what: str = "output 
     Raises
     ------
     OutputError
-        ``path`` is a directory, exists without ``force``, or its folder does not exist.
+        ``path`` is a directory or a symbolic link, exists without ``force``, or its folder does not exist or
+        cannot be written.
     """
     if os.path.isdir(path):
         raise OutputError(f"{path}: is a directory; expected the name of the {what} to write")
+    _refuse_link(path, what)
     if os.path.exists(path) and not force:
         raise OutputError(f"{path} already exists; pass --force to replace it (or choose another {what})")
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise OutputError(f"cannot write {path}: folder {folder} does not exist")
+    _check_writable(folder, path)
+
+
+def _refuse_link(path: str | os.PathLike[str], what: str) -> None:
+    """A symbolic link is not replaced by a file (the atomic rename would drop the user's link): the user names
+    the target instead, which says that the target is what is meant."""
+    if os.path.islink(path):
+        raise OutputError(f"{path}: is a symbolic link (to {os.readlink(path)}); refusing to replace the link "
+                          f"with the {what}: give the target's path, or remove the link")
+
+
+def _check_writable(folder: str | os.PathLike[str], path: str | os.PathLike[str]) -> None:
+    """Refuse a folder the process cannot create files in (permissions, a read-only filesystem: access(2) reports
+    EROFS too), before the computation rather than after it."""
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {path}: folder {folder} is not writable (permissions or a read-only "
+                          "filesystem)")
 
 
 def check_output_folder(folder: str | os.PathLike[str], names: Mapping[str, str], force: bool,
@@ -46,7 +65,7 @@ def check_output_folder(folder: str | os.PathLike[str], names: Mapping[str, str]
     """The files ``names`` (key -> file name) inside ``folder``, checked before they are written.
 
     ``folder`` may be missing (the caller creates it), but its parent must exist: a mistyped path is refused, not
-    created.
+    created. ``folder`` itself may be a link to a folder (files are written inside it, the link stays).
 
     Parameters
     ----------
@@ -66,14 +85,23 @@ def check_output_folder(folder: str | os.PathLike[str], names: Mapping[str, str]
     Raises
     ------
     OutputError
-        ``folder`` is not a directory, its parent is missing, or one of the files exists without ``force``.
+        ``folder`` is not a directory, its parent is missing, it (or the parent it would be created in) cannot be
+        written, or one of the files is a symbolic link or exists without ``force``.
     """
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"{label} {folder}: exists and is not a directory")
-    if not folder.exists() and not folder.resolve().parent.is_dir():
-        raise OutputError(f"{label} {folder}: its parent folder {folder.resolve().parent} does not exist")
+    if not folder.exists():
+        if folder.is_symlink():
+            raise OutputError(f"{label} {folder}: is a symbolic link to a missing folder ({os.readlink(folder)})")
+        if not folder.resolve().parent.is_dir():
+            raise OutputError(f"{label} {folder}: its parent folder {folder.resolve().parent} does not exist")
+        _check_writable(folder.resolve().parent, folder)
+    else:
+        _check_writable(folder, folder)
     paths = {key: folder / name for key, name in names.items()}
+    for p in paths.values():
+        _refuse_link(p, "file")
     existing = [str(p) for p in paths.values() if p.exists()]
     if existing and not force:
         raise OutputError(f"{existing[0]}: exists; refusing to overwrite it (pass --force)")

@@ -84,8 +84,8 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
     from ..models import load_model
     from ..study import atlas, open_executor
 
-    plant = load_model(args.system)
     paths = check_output_folder(args.out, OUTPUT_FILES, args.force, label="--out") if args.out else None
+    plant = load_model(args.system)
     with open_executor(workers=args.workers, scheduler=args.scheduler) as executor:
         # (the atlas refuses a clustered network itself, before any task runs)
         result = atlas(plant, band_ratios=args.band_ratios, intervals=args.intervals, seeds=args.seeds,
@@ -108,8 +108,7 @@ def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], fo
 
     from ._study_outputs import write_figure_and_json
 
-    paths["json"].parent.mkdir(exist_ok=True)
-    return write_figure_and_json(data, paths, force, draw, {"json": str(paths["json"])})
+    return write_figure_and_json(data, paths, force, draw, {"json": str(paths["json"])})  # both files or neither
 
 
 _SHORT = {"accurate": "ok", "biased": "bias", "not_converged": "conv", "rank_deficient": "rank",

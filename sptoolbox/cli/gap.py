@@ -121,10 +121,10 @@ def _write_outputs(result: Any, data: dict[str, Any], paths: dict[str, Path], fo
 
     from ._study_outputs import write_figure_and_json
 
-    paths["csv"].parent.mkdir(exist_ok=True)
-    result.to_csv(paths["csv"], overwrite=force)
-    # gap.json last (write_figure_and_json), so that it is the --json object, "out" included.
-    return write_figure_and_json(data, paths, force, draw, {"csv": str(paths["csv"]), "json": str(paths["json"])})
+    # All three files or none (a full disk at the figure leaves no gap.csv that a rerun would refuse to replace);
+    # gap.json last, so that it is the --json object, "out" included.
+    return write_figure_and_json(data, paths, force, draw, {"csv": str(paths["csv"]), "json": str(paths["json"])},
+                                 first=lambda: result.to_csv(paths["csv"], overwrite=force))
 
 
 def _cmd_gap(args: argparse.Namespace) -> int:
@@ -133,11 +133,11 @@ def _cmd_gap(args: argparse.Namespace) -> int:
     from ..study import eps_sweep, open_executor
     from ..study._executors import StudyError
 
+    paths = _output_paths(args.out, args.force) if args.out else None  # (before anything is loaded or computed)
     plant = load_model(args.system)
     if hasattr(plant, "network"):
         raise StudyError(f"gap takes a singularly perturbed plant (Theorem 2, Algorithm 1); {plant.name} is a "
                          "clustered network")
-    paths = _output_paths(args.out, args.force) if args.out else None
     if args.band is not None and args.band_per_eps:
         raise StudyError("give --band or --band-per-eps, not both")
     # Every row is judged against the model: no per-run jackknife (see sptoolbox.study._sweep._settings).

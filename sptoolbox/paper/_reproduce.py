@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, SptoolboxError, WriteError
 from ._output_rows import output_rows
 from ._report_figures import Figure, draw_figures
 from ._rows import Row, _fmt, _gap, _get, _network_slow_eigenvalues, _ratio, _rel, _spread
@@ -510,8 +510,12 @@ def write_report(result: Section7, out: str | os.PathLike[str], *, force: bool =
                                     + "\n", encoding="utf-8")
         check_output_dir(path, force=force)  # nothing appeared meanwhile that we would clobber
         _move_into_place(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        failure = exc.__cause__ if isinstance(exc, WriteError) else exc
+        if isinstance(failure, OSError) and not isinstance(failure, SptoolboxError) and failure.errno is not None:
+            # (named after the user's folder: the temporary one it names is gone)
+            raise WriteError(f"cannot write the report {path}: {failure.strerror}; nothing was written") from exc
         raise
     files = sorted(str(p.relative_to(path)) for p in path.rglob("*") if p.is_file() and p.name != MANIFEST)
     return {"out": str(path), "files": files, "rows": [dataclasses.asdict(r) for r in rows],

@@ -56,6 +56,25 @@ def test_failed_write_leaves_the_previous_report_and_no_temporary_files(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
+@pytest.mark.parametrize("wrapped", [False, True])
+def test_a_full_disk_names_the_report_folder_not_the_temporary_one(tmp_path, monkeypatch, wrapped):
+    from sptoolbox.errors import WriteError
+
+    out = tmp_path / "report"
+
+    def full(result, folder):
+        exc = OSError(28, "No space left on device", str(folder / "fig2_convergence.png"))
+        if wrapped:  # as the figure writer raises it: a WriteError naming the (temporary) figure
+            raise WriteError(f"cannot write {folder / 'fig2_convergence.png'}: No space left on device") from exc
+        raise exc
+
+    monkeypatch.setattr(rp, "draw_figures", full)
+    with pytest.raises(WriteError, match=f"^cannot write the report {out}: No space left on device; nothing was "
+                       "written$"):
+        rp.write_report(_fake_result(), out)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_move_into_place_replaces_an_empty_dir_and_an_old_report(tmp_path):
     for existing in ("empty", "old"):
         target = tmp_path / existing
