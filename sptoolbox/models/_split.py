@@ -175,6 +175,12 @@ def split_coordinates(
         check_shape(T_, (r, n), "T", f"one column per state, n = {n}")
         if not 1 <= r < n:
             raise ModelError(f"T must have between 1 and n - 1 = {n - 1} rows; found {r}")
+        sv = np.linalg.svd(T_, compute_uv=False)
+        rank = int(np.sum(sv > 1e-12 * sv[0])) if sv[0] > 0 else 0
+        if rank < r:
+            # (the complement G = null(T) would then have more than n - r rows, and [T; G] would not be square)
+            raise DimensionError(f"T has rank {rank} but {r} rows: its rows must be linearly independent (each slow "
+                                 "state a different combination of the states x)")
         if G is None:
             G_ = sla.null_space(T_).T
         else:

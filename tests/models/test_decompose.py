@@ -149,3 +149,13 @@ def test_a_T_that_misses_the_slow_subspace_warns():
     with pytest.warns(WeakSeparationWarning, match=r"^the slow model of this T misplaces the plant's slow modes by "
                       r"\d+ % .*choose T as aggregates"):
         decompose(A, B, T=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]), min_gap=1.1)
+
+
+@pytest.mark.parametrize("T,rank", [([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], 1), ([[0.0, 0.0, 0.0]], 0),
+                                    ([[1.0, 1.0, 0.0], [1.0, 1.0 + 1e-14, 0.0]], 1)])
+def test_a_rank_deficient_T_is_refused_with_its_rank(T, rank):
+    # (it was "Last 2 dimensions of the array must be square": null(T) then has more than n - r rows)
+    A, B, _ = _two_mode_plant(10.0)
+    with pytest.raises(ModelError, match=f"^T has rank {rank} but {len(T)} rows: its rows must be linearly "
+                       "independent"):
+        decompose(A, B, T=np.array(T))
