@@ -103,3 +103,19 @@ def test_an_initial_state_whose_cost_would_overflow_is_refused(capsys, tmp_path)
     plant = load_model("chow-kokotovic")
     with pytest.raises(ModelError, match="x0 is too large for the cost"):
         slow_gain_cost(plant.system, [[3.16, 2.0]], np.eye(2), np.eye(1), x0=[1e200, 0, 0, 0])
+
+
+@pytest.mark.parametrize("k0", [1e30, 1e154])
+def test_a_huge_initial_gain_is_undecidable_not_destabilizing(capsys, tmp_path, k0):
+    # The slow loop As - Bs K0 has eigenvalues -1.163 and -k0: stable, but its round-off error bound exceeds
+    # 1.163. It was refused as "does not stabilize (max Re eig -1.163) (... on the imaginary axis (-1.163))".
+    def huge(data):
+        data["design"]["K0"] = [[k0, 0.0]]
+
+    path = _model(tmp_path, "k0.json", huge)
+    assert main(["learn", str(path), "--samples", "300"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: cannot decide whether K0 stabilizes the slow model (As, Bs): 1 eigenvalue(s) "
+                          "(-1.163) left of the imaginary axis by less than their round-off error bound")
+    assert "does not stabilize" not in err and "imaginary axis (-1.163)" not in err
+    assert len(err.splitlines()) == 1

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from sptoolbox.errors import DataError, DimensionError, ModelError
 
 __all__ = [
     "HURWITZ_RTOL",
+    "Stability",
     "check_length",
     "check_partition",
     "check_time_grid",
@@ -33,6 +35,7 @@ __all__ = [
     "hurwitz_margin",
     "is_hurwitz",
     "is_hurwitz_eigenvalues",
+    "stability",
     "unstable_modes",
 ]
 
@@ -53,14 +56,129 @@ def hurwitz_margin(A: Any) -> float:
     return float(np.max(np.linalg.eigvals(A).real))
 
 
-def is_hurwitz(A: Any, margin: float | None = None) -> bool:
-    """Whether every eigenvalue of ``A`` has a real part that is negative beyond round-off.
+@dataclass(frozen=True)
+class Stability:
+    """The one verdict on whether a matrix is Hurwitz, with the reason when it is not.
+
+    Every "stable" of the toolbox (a learned gain on the full plant, the finite cost of ``reference``, the
+    eigenvalue cross-check of ``certify``) comes from :func:`stability`, so that they cannot disagree.
+
+    Attributes
+    ----------
+    stable : bool
+        Every eigenvalue is left of the imaginary axis beyond its round-off error.
+    status : {"stable", "unstable", "marginal", "unresolved"}
+        ``"unstable"``: an eigenvalue right of the axis beyond round-off; ``"marginal"``: one on the axis within
+        round-off (a zero or undamped mode); ``"unresolved"``: every eigenvalue computes left of the axis, but one
+        lies within its own error bound of it (the matrix's entries span too many orders of magnitude for double
+        precision to decide).
+    margin : float
+        Largest real part of the computed eigenvalues (``-inf`` for an empty matrix, ``nan`` with a non-finite
+        entry).
+    reason : str
+        Empty when stable; otherwise one phrase naming the offending eigenvalues, e.g. ``"2 eigenvalue(s) on the
+        imaginary axis (+-7.193j): undamped or integrating modes"``.
+    """
+
+    stable: bool
+    status: str
+    margin: float
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.stable
+
+
+def stability(A: Any, margin: float | None = None, *, scale: float | None = None) -> Stability:
+    """The Hurwitz verdict on ``A`` (:class:`Stability`): the test of :func:`is_hurwitz`, with its reason.
 
     First the cheap test: the largest real part below ``-HURWITZ_RTOL * max(1, ||Ab||_1)``, with ``Ab`` the
     balanced ``A``. Only when it is not (the largest real part is within that band of the axis, as for the slow
     modes of a stiff loop) are the eigenvalues' condition numbers computed: then every eigenvalue must lie left of
-    its own error bound ``EIG_SAFETY * machine eps * ||Ab||_1 * kappa_i``, and those inside the band must lie left of
-    ``-HURWITZ_RTOL * |lambda_i|`` too (a relative margin, independent of the other modes' size).
+    its own error bound ``EIG_SAFETY * machine eps * ||Ab||_1 * kappa_i``, and those inside the band must lie left
+    of ``-HURWITZ_RTOL * |lambda_i|`` too (a relative margin, independent of the other modes' size).
+
+    Parameters
+    ----------
+    A : array_like of shape (n, n)
+    margin : float, optional
+        Largest real part, when already computed (:func:`hurwitz_margin`).
+    scale : float, optional
+        The size of the numbers ``A`` was computed from, when larger than ``A`` itself: a matrix formed by
+        cancellation (a Schur complement ``F11 - F12 F22^-1 F21`` whose terms cancel) carries round-off at the
+        terms' size, so a true zero eigenvalue computes as ``-1e-16`` and must not pass. The norm used is the
+        larger of ``||Ab||_1`` and ``scale``.
+
+    Returns
+    -------
+    Stability
+    """
+    A = np.asarray(A, dtype=float)
+    if A.size == 0:
+        return Stability(True, "stable", -np.inf)
+    if not np.all(np.isfinite(A)):
+        return Stability(False, "unresolved", float("nan"), "the matrix has a non-finite entry (inf or NaN)")
+    if margin is None:
+        margin = hurwitz_margin(A)
+    Ab = _balanced(A)
+    norm = max(float(np.linalg.norm(Ab, 1)), 0.0 if scale is None else float(scale))
+    scale = max(1.0, norm)
+    if margin < -HURWITZ_RTOL * scale:
+        return Stability(True, "stable", margin)
+    if margin >= HURWITZ_RTOL * scale or not math.isfinite(scale):
+        lam = np.linalg.eigvals(A)
+        return Stability(False, _status(lam, scale), margin, unstable_modes(lam, scale))
+    # The band around the axis: decide by each eigenvalue's own accuracy (stiff loops land here).
+    lam, bound, ok = _pair_bounds(Ab, scale, norm)
+    if np.all(ok):
+        return Stability(True, "stable", margin)
+    relative = HURWITZ_RTOL * np.abs(lam)
+    # Why not: right of the axis beyond the error (unstable); on the axis at the eigenvalue's own size, within
+    # HURWITZ_RTOL max(1, |lambda|) (marginal: a zero or undamped mode); otherwise left of the axis, but by less
+    # than the eigenvalue's error bound (unresolved: double precision cannot decide).
+    fail = ~ok
+    lam_f, bound_f = lam[fail], bound[fail]
+    unstable = lam_f.real > np.maximum(bound_f, relative[fail])
+    unresolved = ~unstable & (lam_f.real < -HURWITZ_RTOL * np.maximum(1.0, np.abs(lam_f)))
+    if np.any(unstable):
+        status, reason = "unstable", f"{int(unstable.sum())} unstable eigenvalue(s) ({_listed(lam_f[unstable])})"
+    elif np.all(unresolved):
+        status = "unresolved"
+        i = int(np.argmax(bound_f))
+        reason = (f"{lam_f.size} eigenvalue(s) ({_listed(lam_f)}) left of the imaginary axis by less than their "
+                  f"round-off error bound {bound_f[i]:.2g} (the matrix's norm is {norm:.3g}), which double precision "
+                  "cannot resolve")
+    else:
+        axis = lam_f[~unresolved]
+        status = "marginal"
+        reason = (f"{axis.size} eigenvalue(s) on the imaginary axis ({_listed(axis)}): undamped or integrating "
+                  "modes")
+    return Stability(False, status, margin, reason)
+
+
+def _pair_bounds(M: np.ndarray, scale: float, norm: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigenvalues of ``M``, their error bounds ``EIG_SAFETY * machine eps * norm * kappa_i`` (``norm`` at least
+    ``||M||_1``), and which of them pass (see :func:`stability`)."""
+    # (on M / ||M||: the eigenvectors and condition numbers are the same, and nothing overflows for entries
+    # near 1e154, whose squares do not fit in a float)
+    size = float(np.linalg.norm(M, 1))
+    unit = size if size > 0 else 1.0
+    lam, vl, vr = scipy.linalg.eig(M / unit, left=True, right=True)
+    lam = lam * unit
+    overlap = np.abs(np.sum(np.conj(vl) * vr, axis=0))
+    kappa = np.where(overlap > 0, 1.0 / np.maximum(overlap, np.finfo(float).tiny), np.inf)
+    bound = EIG_SAFETY * np.finfo(float).eps * norm * kappa
+    near = np.abs(lam.real) < HURWITZ_RTOL * scale
+    relative = HURWITZ_RTOL * np.abs(lam)
+    ok = (lam.real < -bound) & ~(near & ~(lam.real < -relative))
+    return lam, bound, ok
+
+
+def is_hurwitz(A: Any, margin: float | None = None) -> bool:
+    """Whether every eigenvalue of ``A`` has a real part that is negative beyond round-off.
+
+    ``stability(A, margin).stable``: see :func:`stability` for the test and :class:`Stability` for the reason
+    when it fails.
 
     Parameters
     ----------
@@ -68,33 +186,20 @@ def is_hurwitz(A: Any, margin: float | None = None) -> bool:
     margin : float, optional
         Largest real part, when already computed (:func:`hurwitz_margin`).
     """
-    A = np.asarray(A, dtype=float)
-    if A.size == 0:
-        return True
-    if not np.all(np.isfinite(A)):
-        return False
-    if margin is None:
-        margin = hurwitz_margin(A)
-    Ab = _balanced(A)
-    scale = max(1.0, float(np.linalg.norm(Ab, 1)))
-    if margin < -HURWITZ_RTOL * scale:
-        return True
-    if margin >= HURWITZ_RTOL * scale or not math.isfinite(scale):
-        return False
-    # The band around the axis: decide by each eigenvalue's own accuracy (stiff loops land here).
-    lam, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
-    overlap = np.abs(np.sum(np.conj(vl) * vr, axis=0))
-    kappa = np.where(overlap > 0, 1.0 / np.maximum(overlap, np.finfo(float).tiny), np.inf)
-    bound = EIG_SAFETY * np.finfo(float).eps * float(np.linalg.norm(Ab, 1)) * kappa
-    near = np.abs(lam.real) < HURWITZ_RTOL * scale
-    relative = HURWITZ_RTOL * np.abs(lam)
-    return bool(np.all(lam.real < -bound) and np.all(lam.real[near] < -relative[near]))
+    return stability(A, margin).stable
+
+
+def _status(lam: np.ndarray, scale: float) -> str:
+    """``"unstable"`` or ``"marginal"`` for eigenvalues that fail the cheap test."""
+    tol = HURWITZ_RTOL * max(1.0, float(scale))
+    return "unstable" if np.any(lam.real >= tol) else "marginal"
 
 
 def _balanced(A: np.ndarray) -> np.ndarray:
     """``A`` balanced by a diagonal similarity (rows and columns of like norm), the eigenvalues unchanged."""
     try:
-        Ab, _ = scipy.linalg.matrix_balance(A, permute=False)
+        with np.errstate(invalid="ignore", over="ignore"):  # (scipy casts its scalings; entries near 1e154 warn)
+            Ab, _ = scipy.linalg.matrix_balance(A, permute=False)
     except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - a matrix balance cannot handle
         return A
     return Ab if np.all(np.isfinite(Ab)) else A
@@ -152,20 +257,22 @@ def unstable_modes(eigenvalues: Any, scale: float | None = None, *, limit: int =
     axis = lam[np.abs(lam.real) < tol]
     bad = lam[lam.real >= tol]
 
-    def listed(values: np.ndarray) -> str:
-        # One of each conjugate pair, slowest first.
-        values = np.unique(np.round(values[values.imag >= 0], 12))
-        values = values[np.argsort(np.abs(values))]
-        text = ", ".join(_fmt_eig(v) for v in values[:limit])
-        return text + (", ..." if values.size > limit else "")
-
     parts = []
     if axis.size:
-        parts.append(f"{axis.size} eigenvalue(s) on the imaginary axis ({listed(axis)}): undamped or integrating "
-                     "modes")
+        parts.append(f"{axis.size} eigenvalue(s) on the imaginary axis ({_listed(axis, limit)}): undamped or "
+                     "integrating modes")
     if bad.size:
-        parts.append(f"{bad.size} unstable eigenvalue(s) ({listed(bad)})")
+        parts.append(f"{bad.size} unstable eigenvalue(s) ({_listed(bad, limit)})")
     return "; ".join(parts)
+
+
+def _listed(values: np.ndarray, limit: int = 4) -> str:
+    """One of each conjugate pair, slowest first, at most ``limit``."""
+    values = np.asarray(values, dtype=complex)
+    values = np.unique(np.round(values[values.imag >= 0], 12))
+    values = values[np.argsort(np.abs(values))]
+    text = ", ".join(_fmt_eig(v) for v in values[:limit])
+    return text + (", ..." if values.size > limit else "")
 
 
 def check_length(vector: np.ndarray, n: int, name: str = "x0") -> None:

@@ -196,7 +196,7 @@ class Certificate:
                 {
                     "claim": f"Acl(eps) is Hurwitz for {open_end}"
                     if es.value > 0
-                    else "Acl(eps) is unstable for every small eps (validity condition fails)",
+                    else "Acl(eps) is not stable for any small eps (validity condition fails)",
                     "eps_range": [0.0, es.value],
                     "method": es.method,
                     "margin": None,

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._core._checks import stability
 from ..errors import ComputationError, ModelError
 from ..models import Plant, SingularlyPerturbedSystem
 from ..reference import cost_of_gain, full_lqr, slow_lqr
@@ -24,17 +25,16 @@ from ._weights import Weights, resolve_weights
 __all__ = ["certify"]
 
 LYAPUNOV_SOLVER = "scipy.linalg.solve_continuous_lyapunov"
-# Eigenvalues within this (relative to ||Acl||) of the imaginary axis give no eigenvalue verdict.
-_EIG_RTOL = 1e-12
 
 
-def _eig_verdict(Acl: np.ndarray, max_real: float) -> bool | None:
-    tol = _EIG_RTOL * max(1.0, float(np.linalg.norm(Acl, 2)))
-    if max_real < -tol:
-        return True
-    if max_real > tol:
-        return False
-    return None
+def _eig_verdict(Acl: np.ndarray) -> tuple[bool | None, str]:
+    """The eigenvalue side of the verdict, from the toolbox's one Hurwitz test (the one ``learn``'s "stabilizes"
+    and the finite costs come from): True, False (unstable or on the axis), or None when double precision cannot
+    decide; and the reason when not True."""
+    verdict = stability(Acl)
+    if verdict.stable:
+        return True, ""
+    return (None if verdict.status == "unresolved" else False), verdict.reason
 
 
 def _verdict(decay: DecayRate, eig_ok: bool | None) -> tuple[bool | None, str, str]:
@@ -149,7 +149,9 @@ def certify(
     Acl = loop.acl()
     eigenvalues = np.linalg.eigvals(Acl)
     max_real = float(np.max(eigenvalues.real))
-    eig_ok = _eig_verdict(Acl, max_real)
+    eig_ok, eig_reason = _eig_verdict(Acl)
+    if eig_reason:
+        notes.append(f"eigenvalues: {eig_reason}")
 
     es = compute_eps_star(loop, max_pencil_states=max_pencil_states)
     timings["eps_star"] = es.seconds

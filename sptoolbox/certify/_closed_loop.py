@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .._core._checks import Stability, stability
 from ..errors import DimensionError, ModelError
 from ..models import Plant, SingularlyPerturbedSystem
 
@@ -126,12 +127,26 @@ class ClosedLoop:
         -------
         dict
             ``reduced_max_real`` (max Re eig of F0, ``inf`` if F22 is singular), ``fast_max_real``
-            (max Re eig of F22) and ``valid`` (both negative).
+            (max Re eig of F22), ``valid`` (both Hurwitz by the toolbox's one test, beyond round-off) and the two
+            verdicts ``reduced_stability`` and ``fast_stability`` (:class:`~sptoolbox._core._checks.Stability`).
         """
-        fast = float(np.max(np.linalg.eigvals(self.F22).real))
+        # The toolbox's one Hurwitz test, not "max Re < 0": a loop singular to machine precision has an F0
+        # eigenvalue of -1e-16, which is a zero, not a stable mode.
+        fast = stability(self.F22)
         F0 = self.reduced()
-        red = float("inf") if F0 is None else float(np.max(np.linalg.eigvals(F0).real))
-        return {"reduced_max_real": red, "fast_max_real": fast, "valid": bool(red < 0 and fast < 0)}
+        if F0 is None:
+            red = Stability(False, "unresolved", float("inf"), "F22 is singular")
+        else:
+            # F0 carries the round-off of its terms F11 and F12 F22^-1 F21, which may cancel.
+            r = self.r
+            terms = float(np.linalg.norm(self.AF[:r, :r], 1) + np.linalg.norm(self.AF[:r, :r] - F0, 1))
+            red = stability(F0, scale=terms)
+        return {"reduced_max_real": red.margin, "fast_max_real": fast.margin, "valid": bool(red.stable and fast.stable),
+                "reduced_stability": red, "fast_stability": fast}
+
+    def stability(self, eps: float | None = None) -> Stability:
+        """The Hurwitz verdict (:func:`~sptoolbox._core._checks.stability`) on the closed loop at ``eps``."""
+        return stability(self.acl(eps))
 
 
 def closed_loop_of(system: SingularlyPerturbedSystem, K: Any, gain: str = "auto") -> ClosedLoop:

@@ -158,7 +158,7 @@ def _cross_check(loop: ClosedLoop, value: float) -> dict[str, Any]:
         "max_real_eig_below": below,
         "eps_above": value * (1 + CHECK_OFFSET),
         "max_real_eig_above": above,
-        "consistent": bool(below < 0),
+        "consistent": bool(loop.stability(value * (1 - CHECK_OFFSET)).stable),
         "transversal": bool(above >= 0),
     }
 
@@ -168,13 +168,13 @@ def _sweep(loop: ClosedLoop, eps_lo: float, eps_hi: float, points: int) -> tuple
     grid = np.geomspace(eps_lo, eps_hi, points)
     prev = None
     for e in grid:
-        if loop.max_real_eig(e) >= 0:
+        if not loop.stability(e).stable:
             if prev is None:
                 return float(e), f"unstable already at the smallest grid point eps = {e:.3g}"
             lo, hi = prev, float(e)
             for _ in range(60):
                 mid = np.sqrt(lo * hi)
-                if loop.max_real_eig(mid) >= 0:
+                if not loop.stability(mid).stable:
                     hi = mid
                 else:
                     lo = mid
@@ -216,16 +216,18 @@ def compute_eps_star(
     common = {"valid": v["valid"], "reduced_max_real": v["reduced_max_real"], "fast_max_real": v["fast_max_real"]}
     if not v["valid"]:
         which = []
-        if not v["reduced_max_real"] < 0:
-            which.append(f"the reduced loop F0 = As - Bs K is not Hurwitz (max Re {v['reduced_max_real']:.4g})")
-        if not v["fast_max_real"] < 0:
-            which.append(f"the fast block F22 is not Hurwitz (max Re {v['fast_max_real']:.4g})")
+        if not v["reduced_stability"].stable:
+            which.append(f"the reduced loop F0 = As - Bs K is not Hurwitz (max Re {v['reduced_max_real']:.4g}: "
+                         f"{v['reduced_stability'].reason})")
+        if not v["fast_stability"].stable:
+            which.append(f"the fast block F22 is not Hurwitz (max Re {v['fast_max_real']:.4g}: "
+                         f"{v['fast_stability'].reason})")
         return EpsStar(
             value=0.0,
             method="validity-condition",
             exact=True,
             seconds=time.perf_counter() - t0,
-            note="; ".join(which) + ": the loop is unstable for every small eps",
+            note="; ".join(which) + ": the loop is not stable for any small eps",
             **common,
         )
     n = loop.n

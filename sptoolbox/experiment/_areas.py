@@ -428,7 +428,8 @@ def _prepare(plant: Plant, settings: LearningSettings, options: dict[str, Any]) 
     if np.any(K0_blocks != K0):
         # The areas start from the diagonal blocks of K0 only: Kleinman needs those to stabilize the plant too.
         full = s.full()
-        require_stabilizing(full.A - full.B @ K0_blocks @ s.T, message=(
+        require_stabilizing(full.A - full.B @ K0_blocks @ s.T,
+                            subject="the diagonal blocks of K0 stabilize the full plant", message=(
             "the diagonal blocks of K0 (the areas' initial gains) do not stabilize the full plant (max Re eig of "
             "the closed loop {margin:.4g}): give a K0 whose area blocks alone stabilize it"))
     if measures_power(areas):

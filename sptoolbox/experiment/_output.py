@@ -98,7 +98,7 @@ def output_behaviour_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, K0: np.nd
     """
     m = B.shape[1]
     K0q = np.zeros((m, C.shape[0])) if K0 is None else np.asarray(K0) @ T @ np.linalg.pinv(C)
-    require_stabilizing(A - B @ K0q @ C, message=(
+    require_stabilizing(A - B @ K0q @ C, subject=f"the output feedback u = -K0 T C^+ q stabilizes {what}", message=(
         f"the output feedback u = -K0 T C^+ q does not stabilize {what} (max Re eig {{margin:.4g}}): the "
         "exploration needs a stabilizing behaviour; give a K0 for which it does, or measure more states"))
     return K0q

@@ -114,12 +114,12 @@ def check_initial_gain(
         A, B, what, key = s.full().A, s.full().B, "full plant (A, B)", "K0_full"
     m, dim = B.shape[1], A.shape[0]
     if K0 is None:
-        require_stabilizing(A, message=(
+        require_stabilizing(A, subject=f"the {what} is Hurwitz (no {key} in the design table)", message=(
             f"the {what} is not Hurwitz (max Re eig {{margin:.4g}}) and the design table has no {key}: "
             f"give a stabilizing initial gain {key} of shape ({m}, {dim})"))
         K0 = np.zeros((m, dim))
     else:
-        require_stabilizing(A - B @ K0, message=(
+        require_stabilizing(A - B @ K0, subject=f"{key} stabilizes the {what}", message=(
             f"{key} does not stabilize the {what} (max Re eig of the closed loop {{margin:.4g}}); "
             "Kleinman's iteration needs a stabilizing initial gain"))
     if behaviour and learner == "slow":
@@ -127,7 +127,7 @@ def check_initial_gain(
         # the full plant at this eps (eps above the eps* of K0) would drive the experiment unbounded.
         full = s.full()
         gain = f"{key} = 0 (no {key} in the design table)" if not np.any(K0) else key
-        require_stabilizing(full.A - full.B @ K0 @ s.T, message=(
+        require_stabilizing(full.A - full.B @ K0 @ s.T, subject=f"{gain} stabilizes the full plant", message=(
             f"{gain} stabilizes the slow model but not the full plant at eps = {s.eps:g} (max Re eig of the "
             "full closed loop {margin:.4g}): the behaviour policy u = -K0 y + e(t) would drive the experiment "
             "unbounded; give a K0 that stabilizes the full plant (see `sptoolbox certify` for its eps*)"))

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .._core._checks import hurwitz_margin, is_hurwitz, is_hurwitz_eigenvalues, unstable_modes
+from .._core._checks import is_hurwitz_eigenvalues, stability, unstable_modes
 from .._core._counts import n_unknowns
 from ..errors import AssumptionError
 
@@ -64,12 +64,13 @@ def closed_loop_margin(
         return is_hurwitz_eigenvalues(eigenvalues)
     if A_cl is None:
         raise TypeError("closed_loop_margin needs A_cl or eigenvalues")
-    margin = hurwitz_margin(A_cl)
-    return is_hurwitz(A_cl, margin), margin
+    verdict = stability(A_cl)
+    return verdict.stable, verdict.margin
 
 
 def require_stabilizing(
-    A_cl: np.ndarray | None = None, *, eigenvalues: np.ndarray | None = None, message: str
+    A_cl: np.ndarray | None = None, *, eigenvalues: np.ndarray | None = None, message: str,
+    subject: str = "the closed loop is stable",
 ) -> float:
     """The K0 check: refuse up front a behaviour / initial gain whose closed loop is not Hurwitz.
 
@@ -83,7 +84,11 @@ def require_stabilizing(
     eigenvalues : ndarray of shape (k,), optional
         Its eigenvalues, when already computed.
     message : str
-        What to say, with ``{margin}`` (formatted ``.4g``) for the largest real part.
+        What to say when the loop is not stable, with ``{margin}`` (formatted ``.4g``) for the largest real part.
+    subject : str, default "the closed loop is stable"
+        What could not be decided, when double precision cannot tell (the verdict's status ``"unresolved"``, e.g.
+        ``K0 = [1e154, 0]``, whose closed loop spans 154 orders of magnitude): the message is then ``cannot decide
+        whether {subject}: ...``, never "does not stabilize" with a negative largest real part.
 
     Returns
     -------
@@ -93,18 +98,25 @@ def require_stabilizing(
     Raises
     ------
     AssumptionError
-        The closed loop is not Hurwitz.
+        The closed loop is not Hurwitz, or its stability cannot be decided.
     """
-    stable, margin = closed_loop_margin(A_cl, eigenvalues=eigenvalues)
-    if not stable:
+    if A_cl is None:
+        stable, margin = closed_loop_margin(eigenvalues=eigenvalues)
+        if stable:
+            return margin
+        lam = np.asarray(eigenvalues)
+        modes = unstable_modes(lam)
         text = message.format(margin=margin)
-        lam = np.linalg.eigvals(A_cl) if eigenvalues is None else np.asarray(eigenvalues)
-        scale = None if A_cl is None else float(np.linalg.norm(A_cl, 1))
-        modes = unstable_modes(lam, scale)
-        if "imaginary axis" in modes:  # a real part of 1e-16 says nothing; name the undamped modes
-            text = f"{text} ({modes})"
-        raise AssumptionError(text)
-    return margin
+        raise AssumptionError(f"{text} ({modes})" if "imaginary axis" in modes else text)
+    verdict = stability(A_cl)
+    if verdict.stable:
+        return verdict.margin
+    if verdict.status == "unresolved":
+        raise AssumptionError(f"cannot decide whether {subject}: {verdict.reason}; scale the model or the gain down")
+    text = message.format(margin=verdict.margin)
+    if verdict.status == "marginal":  # a real part of 1e-16 says nothing; name the undamped modes
+        text = f"{text} ({verdict.reason})"
+    raise AssumptionError(text)
 
 
 def design_quiet_exploration(

@@ -101,6 +101,21 @@ def test_validity_condition_failure_gives_zero():
     assert "not Hurwitz" in res.note
 
 
+def test_a_loop_singular_to_machine_precision_is_not_hurwitz_for_every_eps():
+    # F0 = -0.9 + 0.3 * 0.9 / 0.3 computes as -1.1e-16: the loop is singular at every eps. The validity test
+    # counted that -1.1e-16 as a stable mode and certified "Hurwitz for every eps > 0" (eps* = inf).
+    from sptoolbox.certify import certify
+    from sptoolbox.models import SingularlyPerturbedSystem
+
+    s = SingularlyPerturbedSystem([[-0.9]], [[0.3]], [[0.9]], [[-0.3]], [[1.0]], [[0.0]], eps=0.01)
+    res = eps_star(s, [[0.0]])
+    assert res.value == 0.0 and not res.valid and "F0 = As - Bs K is not Hurwitz" in res.note
+    assert "on the imaginary axis" in res.note
+    cert = certify(s, [[0.0]], Q=[[1.0]], R=[[1.0]])
+    assert cert.stable is not True and cert.eps_star == 0.0
+    assert any(n.startswith("eigenvalues: 1 eigenvalue(s) on the imaginary axis") for n in cert.notes)
+
+
 def test_full_state_gain_with_zero_fast_part_equals_slow_gain():
     sp = parasitic_lag(0.1)
     K = np.array([[4.0, 1.0]])

@@ -133,3 +133,43 @@ def test_check_time_grid():
         check_time_grid(gap, uniform=True)
     with pytest.raises(DataError, match=r"at least 2 time stamps; got 1"):
         check_time_grid(np.zeros(1))
+
+
+# --------------------------------------------------------------------------- the verdict and its reason
+@pytest.mark.parametrize(("A", "status", "reason"), [
+    (np.diag([-1.0, -2.0]), "stable", ""),
+    (np.diag([-1.0, 0.5]), "unstable", "1 unstable eigenvalue(s) (0.5)"),
+    (np.zeros((2, 2)), "marginal", "2 eigenvalue(s) on the imaginary axis (0)"),
+    (np.array([[0.0, 1.0], [-49.0, 0.0]]), "marginal", "2 eigenvalue(s) on the imaginary axis (+-7j)"),
+    (np.diag([-1.0, -1e-15]), "marginal", "1 eigenvalue(s) on the imaginary axis"),
+    # stable in exact arithmetic, but -1e-6 is inside its error bound 1000 u 1e12 = 0.2: not decidable
+    (np.diag([-1e12, -1e-6]), "unresolved", "1 eigenvalue(s) (-1e-06) left of the imaginary axis by less than"),
+    (np.array([[1.0, np.inf], [0.0, -1.0]]), "unresolved", "the matrix has a non-finite entry"),
+])
+def test_stability_names_its_status_and_reason(A, status, reason):
+    from sptoolbox._core._checks import stability
+
+    v = stability(A)
+    assert v.status == status and v.stable == (status == "stable") and bool(v) == v.stable
+    assert v.reason.startswith(reason) and (v.reason == "") == (status == "stable")
+    assert v.stable == is_hurwitz(A)
+
+
+def test_a_huge_entry_does_not_overflow_the_eigenvectors():
+    # A 1e154 gain: squares of the entries overflow; the slow eigenvalue -1.163 must still be the one named.
+    from sptoolbox._core._checks import stability
+
+    A = np.array([[-1e154, 0.4], [-1.93632258e154, -0.388774194]])
+    v = stability(A)
+    assert v.status == "unresolved" and "(-1.163)" in v.reason
+
+
+def test_a_matrix_formed_by_cancellation_is_judged_at_the_scale_of_its_terms():
+    # -0.9 + 0.3 * 0.9 / 0.3 is a zero that computes as -1.1e-16: alone it is a resolved negative number,
+    # but as a Schur complement of terms of size 0.9 it is a zero.
+    from sptoolbox._core._checks import stability
+
+    F0 = np.array([[-0.9]]) - np.array([[0.3]]) @ np.linalg.solve(np.array([[-0.3]]), np.array([[0.9]]))
+    assert 0 > F0[0, 0] > -1e-15
+    assert stability(F0).stable
+    assert stability(F0, scale=1.8).status == "marginal"
