@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from ._common import (
@@ -14,6 +15,7 @@ from ._common import (
     SYSTEM_HELP,
     _fmt,
     _positive_float,
+    _positive_int,
     add_min_gap,
     fmt_eigs,
     fmt_matrix,
@@ -36,8 +38,21 @@ def register(sub: Any) -> None:
     p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
     p.add_argument("--eps", type=_positive_float, help=EPS_HELP)
     add_min_gap(p)
+    p.add_argument("--max-full-states", type=_positive_int, default=MAX_FULL_STATES, metavar="N",
+                   help=f"skip the full LQR and the composite controller on plants with more than N states "
+                   f"(default {MAX_FULL_STATES}: they take minutes beyond; the slow references are always computed)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=_cmd_reference)
+
+
+# sptoolbox.reference.MAX_FULL_STATES, repeated so that parsing imports nothing heavy (a test keeps them equal).
+MAX_FULL_STATES = 500
+# From this many states on, each long step is announced on stderr (below it the whole command takes seconds).
+PROGRESS_STATES = 200
+
+
+def _progress(text: str) -> None:
+    print(f"reference: computing {text} ...", file=sys.stderr, flush=True)
 
 
 def _cmd_reference(args: argparse.Namespace) -> int:
@@ -47,7 +62,8 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     plant = load_model(args.system, eps=args.eps, min_gap=args.min_gap)
     if isinstance(plant, NetworkPlant):
         return _network_reference(plant, args)
-    summary = reference_summary(plant)
+    big = plant.system.n_states >= PROGRESS_STATES
+    summary = reference_summary(plant, max_full_states=args.max_full_states, progress=_progress if big else None)
     data = summary.to_dict()
     if args.json:
         print_json(data)
@@ -73,11 +89,17 @@ def _cmd_reference(args: argparse.Namespace) -> int:
             "J of Kbar on full plant",
             f"{data['J_slow_on_full']:.6g}" if data["J_slow_on_full"] != "inf" else "inf",
         ),
-        *gain("K full LQR", data["K_full"], "states"),
-        ("J full optimum", f"{data['J_full']:.6g}"),
-        *gain("K composite", data["K_composite"], "states"),
-        ("J composite", f"{data['J_composite']:.6g}" if data["J_composite"] != "inf" else "inf"),
     ]
+    if data["full_order_skipped"] is None:
+        rows += [
+            *gain("K full LQR", data["K_full"], "states"),
+            ("J full optimum", f"{data['J_full']:.6g}"),
+            *gain("K composite", data["K_composite"], "states"),
+            ("J composite", f"{data['J_composite']:.6g}" if data["J_composite"] != "inf" else "inf"),
+        ]
+    else:
+        rows.append(("full LQR, composite", f"not computed ({s.n_states} states > --max-full-states "
+                                            f"{args.max_full_states}; see the note)"))
     if "dK_first_order" in data:
         rows += gain("dK first order (Thm 2)", data["dK_first_order"], "slow")
         rows += gain("K of exact slow model", data["K_exact_slow"], "slow")
@@ -86,10 +108,12 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     if plant.decomposition is not None:
         rows.append(("full-state gains", "on the model file's x (u = -K x)"))
     notes = []
-    if "Q_full" in plant.design.defaults:
+    if "Q_full" in plant.design.defaults and data["full_order_skipped"] is None:
         notes.append("Q_full = T'QT (no weight on z): the fast gain is zero, composite = slow design")
     if {"Q", "R"} & set(plant.design.defaults):
         notes.append("no Q/R in the design table: using identity weights")
+    if data["full_order_skipped"] is not None:
+        notes.append(data["full_order_skipped"])
     print_table(rows, title="sptoolbox reference")
     for note in notes:
         print(f"  note: {note}")

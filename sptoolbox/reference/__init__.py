@@ -32,6 +32,7 @@ from ._structured import StructuredOptimum as StructuredOptimum
 from ._structured import best_decentral_gain as best_decentral_gain
 from ._structured import best_reduced_gain as best_reduced_gain
 from ._structured import reduced_gain_gradient as reduced_gain_gradient
+from ._summary import MAX_FULL_STATES as MAX_FULL_STATES
 from ._summary import ReferenceSummary as ReferenceSummary
 from ._summary import network_reference_summary as network_reference_summary
 from ._summary import reference_summary as reference_summary
@@ -60,6 +61,7 @@ __all__ = [
     "decentral_reference",
     "full_lqr",
     "lti_gain_cost",
+    "MAX_FULL_STATES",
     "network_reference_summary",
     "gain_perturbation",
     "low_frequency_gain",

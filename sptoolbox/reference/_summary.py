@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,7 @@ from ._designs import (
 )
 from ._lqr import LQRSolution
 
-__all__ = ["ReferenceSummary", "reference_summary", "network_reference_summary", "eigs_to_list"]
+__all__ = ["MAX_FULL_STATES", "ReferenceSummary", "reference_summary", "network_reference_summary", "eigs_to_list"]
 
 
 def eigs_to_list(values: np.ndarray) -> list[list[float]]:
@@ -44,14 +45,18 @@ class ReferenceSummary:
         (docs/theory/singular-perturbation.md#references).
     J_slow_on_full_Qfull : float
         The same gain's cost with the full-state weights ``Q_full``, ``R_full``.
-    full : LQRSolution
-        Full-order optimum with ``Q_full``, ``R_full`` (gain on ``[y; z]``).
-    composite : CompositeSolution
+    full : LQRSolution or None
+        Full-order optimum with ``Q_full``, ``R_full`` (gain on ``[y; z]``); ``None`` when the full-order
+        references were skipped (``full_order_skipped`` says why).
+    composite : CompositeSolution or None
     J_composite : float
-        Cost of the composite controller with ``Q_full``, ``R_full``.
+        Cost of the composite controller with ``Q_full``, ``R_full`` (``nan`` when skipped).
     perturbation : GainPerturbation or None
         First-order ``dK`` and the exact-slow-model gain (``None`` when the Chang decoupling
         does not converge at this eps).
+    full_order_skipped : str or None
+        Why the full LQR and the composite controller were not computed (the plant has more states than
+        ``max_full_states``); ``None`` when they were.
 
     Every cost is from the design's ``x0`` or, without one, the expectation over ``x0 ~ N(0, I)`` in the model
     file's coordinates (the original ``x`` of a ``kind = "lti"`` file: ``[y; z]`` has covariance
@@ -62,10 +67,11 @@ class ReferenceSummary:
     slow: LQRSolution
     J_slow_on_full: float
     J_slow_on_full_Qfull: float
-    full: LQRSolution
-    composite: CompositeSolution
+    full: LQRSolution | None
+    composite: CompositeSolution | None
     J_composite: float
     perturbation: GainPerturbation | None
+    full_order_skipped: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary; the keys are documented in docs/cli.md."""
@@ -98,11 +104,12 @@ class ReferenceSummary:
             "J_slow": self.slow.J,
             "J_slow_on_full": _num(self.J_slow_on_full),
             "J_slow_on_full_Qfull": _num(self.J_slow_on_full_Qfull),
-            "K_full": full_gain(self.full.K),
-            "J_full": self.full.J,
-            "K_composite": full_gain(self.composite.K),
-            "K_composite_fast": self.composite.Kf.tolist(),
+            "K_full": None if self.full is None else full_gain(self.full.K),
+            "J_full": None if self.full is None else self.full.J,
+            "K_composite": None if self.composite is None else full_gain(self.composite.K),
+            "K_composite_fast": None if self.composite is None else self.composite.Kf.tolist(),
             "J_composite": _num(self.J_composite),
+            "full_order_skipped": self.full_order_skipped,
             "eig_slow": eigs_to_list(np.linalg.eigvals(s.slow().A)),
             "eig_fast": eigs_to_list(np.linalg.eigvals(s.A22) / s.eps),
             "poles_slow_closed_loop": eigs_to_list(self.slow.poles),
@@ -116,13 +123,25 @@ class ReferenceSummary:
         return out
 
 
-def reference_summary(plant: Plant) -> ReferenceSummary:
+# Above this many states the full-order references (the full LQR and the composite controller: Riccati equations
+# on 2n x 2n pencils, O(n^3) each) take minutes: 65 s for 802 states on a 2-core machine, against 7 s for 402.
+MAX_FULL_STATES = 500
+
+
+def reference_summary(plant: Plant, *, max_full_states: int | None = MAX_FULL_STATES,
+                      progress: Callable[[str], None] | None = None) -> ReferenceSummary:
     """Compute every model-based reference for ``plant`` (slow, full, composite, dK).
 
     Parameters
     ----------
     plant : Plant
         From :func:`sptoolbox.models.load_model` or the catalogue.
+    max_full_states : int or None, default 500
+        Skip the full-order references (full LQR, composite controller) on plants with more states, saying so
+        in ``full_order_skipped``; ``None`` computes them at any size.
+    progress : callable, optional
+        Called with one line before each step that takes long on a large plant (``sptoolbox reference`` prints
+        them on stderr).
 
     Returns
     -------
@@ -131,18 +150,38 @@ def reference_summary(plant: Plant) -> ReferenceSummary:
         (``x`` for ``kind = "lti"``); full-state gains in :meth:`ReferenceSummary.to_dict` on the same
         coordinates.
     """
-    from ..errors import ComputationError
+    from ..errors import ComputationError, ModelError
 
     s, d = plant.system, plant.design
     x0, S0 = d.x0, plant.initial_covariance  # one of the two is None
     y0 = None if x0 is None else s.T @ x0
     S0_y = None if S0 is None else s.T @ S0 @ s.T.T
+    if max_full_states is not None and (int(max_full_states) != max_full_states or max_full_states < 1):
+        raise ModelError(f"max_full_states must be a positive integer or None; got {max_full_states!r}")
+    n = s.n_states
+
+    def say(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
     slow = slow_lqr(s, d.Q, d.R, y0=y0, S0=S0_y)
+    say(f"the cost of Kbar on the full plant ({n} states: Lyapunov equations)")
     J_sf = slow_gain_cost(s, slow.K, d.Q, d.R, x0=x0, S0=S0)
     J_sf_full = cost_of_gain(s, slow_to_full_gain(s, slow.K), d.Q_full, d.R_full, x0=x0, S0=S0)
-    full = full_lqr(s, d.Q_full, d.R_full, x0=x0, S0=S0)
-    comp = composite_control(s, d.Q_full, d.R_full)
-    J_c = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0, S0=S0)
+    skipped = None
+    full = comp = None
+    J_c = float("nan")
+    if max_full_states is not None and n > max_full_states:
+        skipped = (f"{n} states > max_full_states = {max_full_states}: the full LQR and the composite controller "
+                   f"(Riccati equations of size {2 * n}) were not computed; raise the limit to compute them "
+                   "(`sptoolbox reference --max-full-states N`), which takes minutes at this size")
+    else:
+        say(f"the full LQR ({n} states: a Riccati equation of size {2 * n})")
+        full = full_lqr(s, d.Q_full, d.R_full, x0=x0, S0=S0)
+        say(f"the composite controller (a fast Riccati equation of size {2 * s.n_fast})")
+        comp = composite_control(s, d.Q_full, d.R_full)
+        J_c = cost_of_gain(s, comp.K, d.Q_full, d.R_full, x0=x0, S0=S0)
+    say("the first-order gain perturbation (Chang decoupling)")
     try:
         pert = gain_perturbation(s, d.Q, d.R)
     except ComputationError:
@@ -156,6 +195,7 @@ def reference_summary(plant: Plant) -> ReferenceSummary:
         composite=comp,
         J_composite=J_c,
         perturbation=pert,
+        full_order_skipped=skipped,
     )
 
 

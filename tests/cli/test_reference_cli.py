@@ -126,3 +126,38 @@ def test_reference_without_names_keeps_one_line_gains(capsys):
     assert json.loads(out)["names"] == {"states": ["x1", "x2", "x3", "x4"], "inputs": ["u1"], "slow": ["y1", "y2"]}
     code, out, _ = run(capsys, "reference", "chow-kokotovic")
     assert "  Kbar (slow LQR)          [[3.1623, 1.9962]]" in out
+
+
+def test_the_full_order_references_are_skipped_above_max_full_states(capsys):
+    # (an 802-state plant spent more than a minute in the full LQR with no word on stderr)
+    code, out, err = run(capsys, "reference", "chow-kokotovic", "--json", "--max-full-states", "3")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert data["K_full"] is None and data["J_full"] is None and data["K_composite"] is None
+    assert data["J_composite"] is None and data["K_composite_fast"] is None
+    assert data["full_order_skipped"].startswith("4 states > max_full_states = 3: the full LQR and the composite")
+    assert_allclose(data["K_slow"], [[3.1623, 1.9962]], atol=5e-5)  # the slow references are all there
+    code, out, err = run(capsys, "reference", "chow-kokotovic", "--max-full-states", "3")
+    assert code == 0 and "full LQR, composite" in out and "not computed (4 states > --max-full-states 3" in out
+    assert "K full LQR" not in out
+    code, out, _ = run(capsys, "reference", "chow-kokotovic", "--json", "--max-full-states", "4")
+    assert json.loads(out)["full_order_skipped"] is None and json.loads(out)["K_full"] is not None
+
+
+def test_long_steps_are_announced_on_stderr_for_large_plants(capsys, monkeypatch):
+    from sptoolbox.cli import reference as cli_reference
+
+    monkeypatch.setattr(cli_reference, "PROGRESS_STATES", 4)
+    code, out, err = run(capsys, "reference", "chow-kokotovic", "--json")
+    assert code == 0
+    lines = err.splitlines()
+    assert lines[0] == "reference: computing the cost of Kbar on the full plant (4 states: Lyapunov equations) ..."
+    assert "reference: computing the full LQR (4 states: a Riccati equation of size 8) ..." in lines
+    json.loads(out)  # stdout stays one JSON object
+
+
+def test_the_cli_default_limit_is_the_librarys():
+    from sptoolbox.cli import reference as cli_reference
+    from sptoolbox.reference import MAX_FULL_STATES
+
+    assert cli_reference.MAX_FULL_STATES == MAX_FULL_STATES
