@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -208,9 +209,11 @@ def certify(
         notes.append("F0 or F22 is not Hurwitz: no interval (0, eps_bar] can be stable, eps_bar LMI skipped")
 
     J_on_full = cost_of_gain(sys_, loop.K_full, w.Q_full, w.R, S0=w.S0)
-    cb_val = None if cb is None else cb.value
-    if cb_val is not None and np.isfinite(J_on_full) and cb_val < J_on_full * (1 - 1e-8):
-        notes.append(f"the guaranteed-cost bound {cb_val:.6g} is below the exact cost {J_on_full:.6g}: inconsistent")
+    # A bound below the exact cost at eps (which both bounds cover) is no guarantee: the solver's P satisfied the
+    # LMIs only to its tolerance (a stiff loop at eps = 1e-9 gave 3.120207 against the exact 3.120212). It is
+    # withdrawn, not reported.
+    cb = _floor_check(cb, J_on_full, "the guaranteed-cost bound at eps", notes)
+    cbi = _floor_check(cbi, J_on_full, "the uniform cost bound on (0, eps_bar]", notes)
     J_slow, J_full = _references(sys_, w, loop, notes)
     if w.defaulted:
         notes.append(f"{' and '.join(w.defaulted)} not given: identity weight(s) used for the costs")
@@ -251,6 +254,17 @@ def certify(
         timings=timings,
         transform=Tcal,
     )
+
+
+def _floor_check(bound: CostBound | None, J_exact: float, what: str, notes: list[str]) -> CostBound | None:
+    """``bound``, or the same with ``value = None`` and status ``"below_exact_cost"`` when its value is below the
+    exact cost it must bound (relative 1e-8)."""
+    if bound is None or bound.value is None or not np.isfinite(J_exact) or bound.value >= J_exact * (1 - 1e-8):
+        return bound
+    why = (f"{what} ({bound.value:.7g}) is below the exact cost {J_exact:.7g}: the LMI solution is not accurate "
+           "enough at this eps to be a guarantee; withdrawn")
+    notes.append(why)
+    return dataclasses.replace(bound, value=None, status="below_exact_cost", note=why)
 
 
 def _sup_over_cover(
