@@ -16,6 +16,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .._core import _signals
+from .._core._signals import Terminated
 from ._common import (
     EPS_HELP,
     EXIT_BAD_INPUT,
@@ -35,6 +37,7 @@ __all__ = [
     "EXIT_FAILED",
     "EXIT_OK",
     "SYSTEM_HELP",
+    "Terminated",
     "build_parser",
     "fmt_eigs",
     "fmt_matrix",
@@ -79,10 +82,16 @@ def _run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) ->
     from ..errors import SptoolboxError
 
     try:
-        with warnings.catch_warnings():
-            if not args.debug:
-                warnings.showwarning = _show_warning
-            return func(args)
+        try:
+            with warnings.catch_warnings():
+                if not args.debug:
+                    warnings.showwarning = _show_warning
+                return func(args)
+        except Exception as exc:
+            # A C extension (CasADi) may have turned the interrupt into an error of its own (RuntimeError,
+            # SystemError): the signal decides, not the error.
+            _signals.reraise_if_interrupted(exc)
+            raise
     except BrokenPipeError:
         # The reader of stdout went away mid-output (`| head -1`); see _flush_stdout.
         import os
@@ -122,17 +131,18 @@ def _is_stdout_error(exc: OSError) -> bool:
     return exc.errno in (errno.ENOSPC, errno.EIO, errno.EFBIG, errno.EDQUOT)
 
 
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread on SIGTERM, so that it unwinds like Ctrl-C: temporary files removed, worker
-    processes ended (a KeyboardInterrupt, so the same ``finally`` and ``except BaseException`` clean-ups run)."""
-
-
 # Exit status on SIGTERM: 128 + 15, what a shell reports for a process the signal ended.
 EXIT_TERMINATED = 143
 
 
 def _on_sigterm(signum: int, frame: Any) -> None:
+    _signals.note("SIGTERM")
     raise Terminated()
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    _signals.note("SIGINT")
+    raise KeyboardInterrupt()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -147,15 +157,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("error: standard output is closed; redirect it to a file (or to /dev/null to discard the results)",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    previous = None
+    previous: dict[int, Any] = {}
+    _signals.clear()
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_sigterm)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # (not when the caller set its own)
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_sigint)
     try:
         status = _run(args.func, args)
         return _flush_stdout(status, args.debug)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 # Exit status when the reader of stdout went away (`sptoolbox ... | head -1`): 128 + SIGPIPE, as a C tool reports.

@@ -29,6 +29,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._core._signals import reraise_if_interrupted
 from ..learn import NeuroAdaptiveObserver
 
 __all__ = ["ObserverLoop", "simulate_observer_loop", "closed_loop_horizon", "ObserverStart"]
@@ -223,6 +224,7 @@ def simulate_observer_loop(
         Z = np.hstack([z0[:, None], np.asarray(out["xf"])]).T  # (N, n + n_w + n)
         J_cum = np.asarray(out["qf"])[:, -1]
     except RuntimeError as exc:
+        reraise_if_interrupted(exc)  # (CasADi reports a Ctrl-C / SIGTERM mid-step as a RuntimeError)
         raw = str(exc).strip().splitlines()[-1]
         flag = re.search(r'returned "(\w+)"', raw)
         failure = f"CVODES returned {flag.group(1)}" if flag else f"CVODES failed: {raw[:160]}"

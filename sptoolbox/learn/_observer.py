@@ -41,6 +41,7 @@ import scipy.linalg
 from sptoolbox._core._checks import check_time_grid, hurwitz_margin, is_hurwitz
 from sptoolbox.errors import AssumptionError, ConvergenceError, DataError, DimensionError, ModelError
 
+from .._core._signals import reraise_if_interrupted
 from ._base import Estimator, Interval, Options
 from ._data import as_signal
 
@@ -619,6 +620,7 @@ class NeuroAdaptiveObserver(Estimator):
             try:
                 out = integrator(method)(x0=state, p=t[i])
             except RuntimeError as exc:
+                reraise_if_interrupted(exc)  # (CasADi reports a Ctrl-C / SIGTERM mid-step as a RuntimeError)
                 if method == "adams":  # fixed-point iteration fails on a stiff stretch: BDF/Newton from here on
                     method = "bdf"
                     continue

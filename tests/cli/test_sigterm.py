@@ -65,3 +65,48 @@ def test_sigterm_while_simulate_writes_leaves_neither_the_file_nor_a_temporary_o
     assert capsys.readouterr().err.strip().splitlines()[-1] == "error: terminated (SIGTERM)"
     assert list(tmp_path.iterdir()) == []  # no data.csv, no .data.csv.XXXX.tmp
     assert signal.getsignal(signal.SIGTERM) is not None  # the previous handler is back
+
+
+def _interrupted_integrator(signame):
+    """A CasADi integrator that is interrupted mid-step, as CasADi reports it: a RuntimeError, not the signal."""
+    from sptoolbox._core import _signals
+
+    def build(*args, **kwargs):
+        def call(**inputs):
+            _signals.note(signame)
+            raise RuntimeError("Error in Function::call for 'observer' [IntegratorInternal] at .../casadi.cpp:1:\n"
+                               "rhs failed: KeyboardInterrupt")
+        return call
+
+    return build
+
+
+@pytest.mark.parametrize(("signame", "status", "line"), [("SIGTERM", 143, "error: terminated (SIGTERM)"),
+                                                         ("SIGINT", 130, "error: interrupted")])
+def test_an_interrupt_casadi_reports_as_an_error_still_ends_the_command(capsys, monkeypatch, signame, status, line):
+    # (a campaign saw exit 0 and "closed loop NOT stable, J inf" after Ctrl-C or SIGTERM during the observer)
+    ca = pytest.importorskip("casadi")
+    from sptoolbox.cli import main
+
+    monkeypatch.setattr(ca, "integrator", _interrupted_integrator(signame))
+    code = main(["learn", "chow-kokotovic-output", "--learner", "output", "--json"])
+    out, err = capsys.readouterr()
+    assert code == status and out == ""
+    assert err.strip().splitlines()[-1] == line
+
+
+def test_an_error_after_the_signal_is_the_signal(capsys, monkeypatch):
+    # e.g. CasADi's SystemError ("returned a result with an exception set") when the signal lands in its __array__
+    from sptoolbox._core import _signals
+    from sptoolbox.cli import main
+
+    def disguised(*args, **kwargs):
+        _signals.note("SIGTERM")
+        raise SystemError("<method 'get' of 'dict' objects> returned a result with an exception set")
+
+    monkeypatch.setattr("sptoolbox.reference.reference_summary", disguised)
+    assert main(["reference", "chow-kokotovic"]) == 143
+    assert capsys.readouterr().err == "error: terminated (SIGTERM)\n"
+    monkeypatch.undo()
+    assert main(["reference", "chow-kokotovic", "--json"]) == 0  # a new command starts with a clean record
+    assert capsys.readouterr().err == ""
