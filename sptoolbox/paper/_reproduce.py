@@ -409,9 +409,10 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
     """Refuse an output directory that would lose something: call before computing (and again when writing).
 
     A missing or empty directory is fine. An existing report (a directory holding ``report.md`` or
-    ``report.html``, and nothing but those and ``figures/``) is replaced only with ``force``. Anything else (a
-    file, a directory of other files, a report with other files beside it) is refused even with ``force``, so
-    ``--force`` never deletes what is not a report.
+    ``report.html``, the manifest ``.sptoolbox-report.json`` the toolbox writes beside them, and nothing but the
+    files it lists) is replaced only with ``force``. Anything else (a file, a directory of other files, a
+    report.md without the manifest, a report with other files beside it) is refused even with ``force``, so
+    ``--force`` never deletes what the toolbox did not write.
 
     Raises
     ------
@@ -423,10 +424,21 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
         raise DataError(f"{path} is a symbolic link; give the folder it points to, or another --out")
     if path.exists() and not path.is_dir():
         raise DataError(f"{path} exists and is not a directory; choose another --out")
+    cwd = Path.cwd().resolve()
+    if path.exists() and (path.resolve() == cwd or path.resolve() in cwd.parents):
+        raise DataError(f"{path} is the current folder (or holds it), which cannot be replaced; give a subfolder "
+                        "as --out")
     if path.is_dir() and any(path.iterdir()):
         if not any((path / f).exists() for f in REPORT_FILES):
             raise DataError(f"{path} is a non-empty directory without a report (report.md); refusing to replace it "
                             "even with --force: choose another --out")
+        # Only a folder the toolbox wrote is replaced: its manifest lists the report's files. A report.md without
+        # one may be the user's own (a campaign lost a thesis chapter named report.md to --force).
+        if _manifest(path) is None:
+            raise DataError(f"{path} holds {', '.join(f for f in REPORT_FILES if (path / f).exists())} but no "
+                            f"{MANIFEST} (the list of files `sptoolbox reproduce` writes): it may not be a report "
+                            "of this toolbox, so it is not replaced even with --force; remove it yourself or choose "
+                            "another --out")
         # The whole folder is replaced, so it may hold nothing but what the report wrote.
         others = _not_report_files(path)
         if others:
@@ -438,21 +450,26 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
     parent = path.resolve().parent
     if not parent.is_dir():
         raise DataError(f"the parent folder of {path} does not exist")
-    cwd = Path.cwd().resolve()
-    if path.exists() and (path.resolve() == cwd or path.resolve() in cwd.parents):
-        raise DataError(f"{path} is the current folder (or holds it), which cannot be replaced; give a subfolder "
-                        "as --out")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise DataError(f"cannot write in {parent} (the folder that will hold {path.name}); choose another --out")
     return path
 
 
+def _manifest(path: Path) -> set[str] | None:
+    """The files listed in ``path``'s manifest, or None without a readable one."""
+    try:
+        data = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
+        files = data["files"]
+        if data.get("written_by") != "sptoolbox reproduce" or not all(isinstance(f, str) for f in files):
+            return None
+        return set(files)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
 def _not_report_files(path: Path) -> list[str]:
     """What ``path`` holds beyond the report's own files (relative paths; folders end with ``/``)."""
-    try:
-        listed = set(json.loads((path / MANIFEST).read_text(encoding="utf-8"))["files"])
-    except (OSError, ValueError, KeyError, TypeError):
-        listed = None  # (no manifest: a report from before it, or not a report of ours)
+    listed = _manifest(path)
     others = []
     for p in sorted(path.rglob("*")):
         rel = p.relative_to(path).as_posix()
@@ -462,11 +479,7 @@ def _not_report_files(path: Path) -> list[str]:
             others.append(rel)
         elif p.is_dir():
             others.append(rel + "/")
-        elif listed is not None:
-            if rel not in listed:
-                others.append(rel)
-        elif not (rel in REPORT_FILES or (rel.startswith("figures/") and rel.count("/") == 1
-                                          and rel.endswith(".png"))):
+        elif listed is None or rel not in listed:
             others.append(rel)
     return others
 

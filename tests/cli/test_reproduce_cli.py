@@ -49,6 +49,8 @@ def report(tmp_path_factory):
     (out / "report.md").write_text("an old report\n")
     (out / "figures").mkdir()
     (out / "figures" / "stale.png").write_text("belongs to the old report\n")
+    (out / ".sptoolbox-report.json").write_text('{"written_by": "sptoolbox reproduce", '
+                                                '"files": ["report.md", "figures/stale.png"]}')
     buf_out, buf_err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(buf_out), contextlib.redirect_stderr(buf_err):
         code = main(["reproduce", "--out", str(out), "--quick", "--force", "--json"])
@@ -155,6 +157,7 @@ def test_force_never_replaces_a_directory_that_is_not_a_report(tmp_path, capsys)
 
 def test_force_never_deletes_other_files_beside_a_report(tmp_path, capsys):
     (tmp_path / "report.md").write_text("an old report\n")
+    (tmp_path / ".sptoolbox-report.json").write_text('{"written_by": "sptoolbox reproduce", "files": ["report.md"]}')
     (tmp_path / "thesis.tex").write_text("precious")
     code, _, err = run(capsys, "reproduce", "--out", str(tmp_path), "--quick", "--force")
     assert code == 2 and "thesis.tex" in err and len(err.strip().splitlines()) == 1

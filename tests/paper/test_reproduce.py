@@ -21,6 +21,7 @@ def test_output_dir_rules(tmp_path):
     old = tmp_path / "old"
     old.mkdir()
     (old / "report.html").write_text("old")
+    (old / ".sptoolbox-report.json").write_text('{"written_by": "sptoolbox reproduce", "files": ["report.html"]}')
     with pytest.raises(DataError, match="--force"):
         rp.check_output_dir(old, force=False)
     rp.check_output_dir(old, force=True)
@@ -44,6 +45,7 @@ def test_failed_write_leaves_the_previous_report_and_no_temporary_files(tmp_path
     out = tmp_path / "report"
     out.mkdir()
     (out / "report.md").write_text("previous")
+    (out / ".sptoolbox-report.json").write_text('{"written_by": "sptoolbox reproduce", "files": ["report.md"]}')
 
     def boom(result, folder):
         (folder / "half.png").write_bytes(b"half a figure")
@@ -203,6 +205,7 @@ def test_force_never_deletes_user_files_inside_figures(tmp_path):
     (out / "figures" / "thesis").mkdir(parents=True)
     (out / "report.md").write_text("old report")
     (out / "figures" / "precious.csv").write_text("1,2,3")
+    (out / ".sptoolbox-report.json").write_text('{"written_by": "sptoolbox reproduce", "files": ["report.md"]}')
     (out / "figures" / "thesis" / "chapter1.tex").write_text("\\chapter{One}")
     with pytest.raises(DataError, match=r"holds a report and other files \(figures/precious.csv, figures/thesis/"):
         rp.check_output_dir(out, force=True)
@@ -222,13 +225,21 @@ def test_a_report_with_its_manifest_is_replaced_and_one_with_a_user_file_is_not(
     assert (out / "figures" / "notes.png").read_bytes() == b"mine"
 
 
-def test_a_report_from_before_the_manifest_is_still_replaced(tmp_path):
+@pytest.mark.parametrize("manifest", [None, "{}", '{"written_by": "me", "files": ["report.md"]}', "not json"])
+def test_a_report_without_the_toolboxs_manifest_is_never_replaced(tmp_path, manifest):
+    # A user's own report.md (a campaign's thesis chapter) was replaced by --force when it looked like an old
+    # report: only two pages and figures/*.png, no manifest.
     out = tmp_path / "r"
     (out / "figures").mkdir(parents=True)
-    (out / "report.md").write_text("old")
-    (out / "report.html").write_text("old")
+    (out / "report.md").write_text("my thesis")
+    (out / "report.html").write_text("mine")
     (out / "figures" / "fig3_slow_state.png").write_bytes(b"png")
-    assert rp.check_output_dir(out, force=True) == out
+    if manifest is not None:
+        (out / rp.MANIFEST).write_text(manifest)
+    with pytest.raises(DataError, match=r"holds report.md, report.html but no \.sptoolbox-report\.json .* not "
+                       "replaced even with --force"):
+        rp.check_output_dir(out, force=True)
+    assert (out / "report.md").read_text() == "my thesis"
 
 
 def test_a_symlink_and_the_current_folder_are_refused_before_computing(tmp_path, monkeypatch):
