@@ -95,6 +95,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from .._core._outputs import check_output
     from ..errors import ModelFileError
     from ..models._files import atomic_write_text, dumps_toml
     from ..power import from_andes
@@ -107,6 +108,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
         raise ModelFileError(f"{out}: exists; refusing to overwrite it (pass --force)")
     if not out.parent.is_dir():  # before ANDES runs, not after
         raise ModelFileError(f"{out}: folder {out.parent} does not exist")
+    # A symbolic link (refused even with --force) and a folder that cannot be written, before ANDES runs too.
+    check_output(out, args.force, "model file")
     t0 = time.perf_counter()
     plant = from_andes(args.case, areas=args.areas, inputs=args.inputs, machines=args.machines,
                        damping=args.damping, method=args.method, addfile=args.addfile, min_gap=args.min_gap,

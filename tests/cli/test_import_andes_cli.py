@@ -94,3 +94,20 @@ def test_existing_file_and_bad_extension(capsys, tmp_path):
     assert code == 2 and "exists" in err and out.read_text() == "{}"
     code, _, err = run(capsys, "import-andes", "kundur", "--out", str(tmp_path / "m.yaml"))
     assert code == 2 and "expected .json or .toml" in err
+
+
+def test_a_link_and_an_unwritable_folder_are_refused_before_andes_runs(capsys, tmp_path, monkeypatch):
+    import os
+
+    target = tmp_path / "kk.json"
+    target.write_text("{}")
+    (tmp_path / "al.json").symlink_to(target)
+    monkeypatch.setattr("sptoolbox.power.from_andes", lambda *a, **k: pytest.fail("ANDES ran before the check"))
+    code, _, err = run(capsys, "import-andes", "kundur", "--out", str(tmp_path / "al.json"), "--force")
+    assert code == 2 and "is a symbolic link (to " in err and len(err.strip().splitlines()) == 1
+    assert (tmp_path / "al.json").is_symlink() and target.read_text() == "{}"
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if str(p) == str(tmp_path) else
+                        real_access(p, mode))
+    code, _, err = run(capsys, "import-andes", "kundur", "--out", str(tmp_path / "k.json"))
+    assert code == 2 and "is not writable" in err and len(err.strip().splitlines()) == 1
