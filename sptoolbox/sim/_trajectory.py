@@ -333,10 +333,15 @@ def _read_csv(path: Path) -> Trajectory:
     text = read_text(path, what="data file", error=DataError, max_bytes=MAX_DATA_BYTES, encoding="utf-8-sig")
     if not text.strip():
         raise DataError(f"{path}: the file is empty")
+    if "\r" in text:  # Windows (CR LF) and old Mac (CR) line ends read as plain newlines
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     first, _, body = text.partition("\n")
     if not first.strip():
         raise DataError(f"{path}: line 1 is blank; the first line must be the header (t,y1..,u1..)")
-    header = next(csv.reader([first]))
+    try:
+        header = next(csv.reader([first]))
+    except csv.Error as exc:  # (e.g. a NUL byte or an unterminated quote in the header)
+        raise DataError(f"{path}: line 1: not a readable CSV header: {exc}") from None
     groups = _parse_header(path, header)
     if not body.strip():
         raise DataError(f"{path}: the file has a header but no data rows")

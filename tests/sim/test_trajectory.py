@@ -325,3 +325,15 @@ def test_the_former_module_path_still_works():
     with pytest.warns(DeprecationWarning, match="import Trajectory from sptoolbox.sim"):
         from sptoolbox.trajectory import Trajectory as Former
     assert Former is Trajectory and sptoolbox.trajectory.__all__ == ["Trajectory"]
+
+
+@pytest.mark.parametrize("newline", ["\r\n", "\r"])
+def test_csv_with_windows_or_old_mac_line_ends_reads_as_with_newlines(tmp_path, newline):
+    # (CR-only line ends raised csv.Error "new-line character seen in unquoted field" as a traceback)
+    text = "t,y1,u1\n0,1.5,0.1\n0.01,1.25,0.2\n0.02,1.0,0.3\n"
+    (tmp_path / "lf.csv").write_text(text)
+    (tmp_path / "cr.csv").write_bytes(text.replace("\n", newline).encode())
+    lf, cr = Trajectory.load(tmp_path / "lf.csv"), Trajectory.load(tmp_path / "cr.csv")
+    np.testing.assert_array_equal(cr.t, lf.t)
+    np.testing.assert_array_equal(cr.y, lf.y)
+    np.testing.assert_array_equal(cr.u, lf.u)
