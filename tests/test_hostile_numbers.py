@@ -47,8 +47,8 @@ def test_model_files(capsys, tmp_path, name, mutate, message):
 
 @pytest.mark.parametrize(("text", "message"), [
     ('{"K": [[' + BIG + ', 1.0]]}', "K has an entry too large for a floating-point number"),
-    ('{"K": [[true, 1.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
-    ('{"K": [["3.1", 2.0]]}', "K must be a numeric matrix; found a string or a boolean in it"),
+    ('{"K": [[true, 1.0]]}', "K must be a numeric matrix; found the boolean True in it (write 1 or 0)"),
+    ('{"K": [["3.1", 2.0]]}', "K must be a numeric matrix; found the string '3.1' in it"),
 ])
 def test_gain_files(capsys, tmp_path, text, message):
     gain = tmp_path / "K.json"
@@ -119,3 +119,20 @@ def test_a_huge_initial_gain_is_undecidable_not_destabilizing(capsys, tmp_path, 
                           "(-1.163) left of the imaginary axis by less than their round-off error bound")
     assert "does not stabilize" not in err and "imaginary axis (-1.163)" not in err
     assert len(err.splitlines()) == 1
+
+
+def test_complex_and_boolean_gains_are_refused_in_files_and_in_python(capsys, tmp_path):
+    # (a complex .npz gain was certified STABLE after numpy dropped its imaginary part with a warning)
+    from sptoolbox.certify import certify
+    from sptoolbox.errors import ModelError
+    from sptoolbox.models import load_model
+
+    np.savez(tmp_path / "k.npz", K=np.array([[1 + 1j, 2.0]]))
+    assert main(["certify", "chow-kokotovic", "--gain", str(tmp_path / "k.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {tmp_path / 'k.npz'}: K must be a real matrix; found the complex number (1+1j) in it\n"
+    plant = load_model("chow-kokotovic")
+    with pytest.raises(ModelError, match="found the complex number"):
+        certify(plant, np.array([[1 + 1j, 1.0]]))
+    with pytest.raises(ModelError, match="found the boolean True"):
+        certify(plant, np.array([[True, False]]))

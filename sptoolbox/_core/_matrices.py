@@ -47,6 +47,10 @@ def _refuse_non_numbers(value: Any, name: str, kind: str) -> None:
     flag = first_boolean(value)
     if flag is not None:
         raise ModelError(f"{name} must be a numeric {kind}; found the boolean {flag} in it (write 1 or 0)")
+    z = _first_leaf(value, (complex, np.complexfloating), "c")
+    if z is not None:
+        # (numpy would drop the imaginary part with a warning, and the result would be another matrix)
+        raise ModelError(f"{name} must be a real {kind}; found the complex number {complex(z)} in it")
 
 
 def _to_float_array(value: Any, name: str, kind: str) -> np.ndarray:

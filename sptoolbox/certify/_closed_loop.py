@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from .._core._checks import Stability, stability
+from .._core._matrices import _to_float_array
 from ..errors import DimensionError, ModelError
 from ..models import Plant, SingularlyPerturbedSystem
 
@@ -45,10 +46,9 @@ def resolve_system(system: Any) -> tuple[SingularlyPerturbedSystem, Plant | None
 
 
 def _as_gain(K: Any) -> np.ndarray:
-    try:
-        arr = np.array(K, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"K must be a numeric matrix; could not read it as one ({exc})") from None
+    # The toolbox's one reading of a numeric matrix: strings, booleans and complex numbers refused, an integer
+    # beyond every float a ModelError (the reshape and shape messages below stay this function's).
+    arr = _to_float_array(K, "K", "matrix")
     if arr.ndim == 1:
         arr = arr.reshape(1, -1)  # a single-input gain given as a vector
     if arr.ndim != 2:

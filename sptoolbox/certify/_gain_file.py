@@ -7,8 +7,8 @@ import os
 import numpy as np
 
 from sptoolbox._core._input import check_readable, loads_json, read_text
-from sptoolbox._core._matrices import first_boolean, first_text
-from sptoolbox.errors import ModelFileError
+from sptoolbox._core._matrices import _to_float_array
+from sptoolbox.errors import ModelError, ModelFileError
 
 __all__ = ["load_gain"]
 
@@ -52,14 +52,11 @@ def load_gain(path: str | os.PathLike[str]) -> np.ndarray:
             raise ModelFileError(f"{path}: cannot read the .npz file ({reason})") from None
     else:
         raise ModelFileError(f"{path}: unknown gain-file extension {suffix!r}; expected .json or .npz")
-    if first_text(raw) is not None or first_boolean(raw) is not None:
-        raise ModelFileError(f"{path}: K must be a numeric matrix; found a string or a boolean in it")
     try:
-        K = np.array(raw, dtype=float)
-    except OverflowError:
-        raise ModelFileError(f"{path}: K has an entry too large for a floating-point number (beyond 1.8e308)") from None
-    except (TypeError, ValueError):
-        raise ModelFileError(f"{path}: K must be a numeric matrix") from None
+        # (strings, booleans and complex numbers refused, as in every matrix the toolbox reads)
+        K = _to_float_array(raw, "K", "matrix")
+    except ModelError as exc:
+        raise ModelFileError(f"{path}: {exc}") from None
     if K.ndim == 1:
         K = K.reshape(1, -1)
     if K.ndim != 2 or K.size == 0:
