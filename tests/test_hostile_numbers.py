@@ -136,3 +136,16 @@ def test_complex_and_boolean_gains_are_refused_in_files_and_in_python(capsys, tm
         certify(plant, np.array([[1 + 1j, 1.0]]))
     with pytest.raises(ModelError, match="found the boolean True"):
         certify(plant, np.array([[True, False]]))
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml"])
+def test_an_integer_of_5000_digits_is_refused_naming_the_file(capsys, tmp_path, suffix):
+    # (Python's own limit on integer literals surfaced as a bare ValueError without the file name)
+    path = tmp_path / f"m{suffix}"
+    digits = "1" + "0" * 5000
+    path.write_text(f'{{"kind": "singularly_perturbed", "eps": {digits}}}' if suffix == ".json"
+                    else f'kind = "singularly_perturbed"\neps = {digits}\n')
+    assert main(["reference", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: cannot read a number in it (Exceeds the limit (4300 digits)")
+    assert len(err.splitlines()) == 1

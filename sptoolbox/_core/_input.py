@@ -109,3 +109,6 @@ def loads_json(text: str, *, source: str, error: type[SptoolboxError]) -> Any:
         raise error(f"{source}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
         raise error(f"{source}: not valid JSON: nested too deeply to read") from None
+    except ValueError as exc:  # Python's cap on integer literals (4300 digits): no float is that large anyway
+        raise error(f"{source}: cannot read a number in it ({str(exc).split(';')[0]}); write it as a float "
+                    "such as 1e300, or smaller") from None

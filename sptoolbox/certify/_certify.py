@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -132,6 +133,8 @@ def certify(
     (True, 'optimal', 7.7845)
     """
     t0 = time.perf_counter()
+    _check_settings(rtol=rtol, margin=margin, eps_bar_max=eps_bar_max, time_limit=time_limit,
+                    max_pieces=max_pieces, max_lmi_states=max_lmi_states, max_pencil_states=max_pencil_states)
     sys_, plant = resolve_system(system)
     if eps is not None:
         sys_ = sys_.with_eps(eps)
@@ -254,6 +257,24 @@ def certify(
         timings=timings,
         transform=Tcal,
     )
+
+
+def _check_settings(*, rtol: Any, margin: Any, eps_bar_max: Any, time_limit: Any, **counts: Any) -> None:
+    """Refuse settings no search can use (a NaN margin turned correct "unstable" verdicts into "no verdict")."""
+    def positive(name: str, value: Any, *, below_one: bool = False) -> None:
+        ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
+        if not (ok and math.isfinite(value) and value > 0 and (not below_one or value < 1)):
+            bound = " and < 1" if below_one else ""
+            raise ModelError(f"{name} must be a finite number > 0{bound}; found {value!r}")
+
+    positive("rtol", rtol, below_one=True)
+    positive("margin", margin)
+    positive("eps_bar_max", eps_bar_max)
+    if time_limit is not None:
+        positive("time_limit", time_limit)
+    for name, value in counts.items():
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ModelError(f"{name} must be an integer >= 1; found {value!r}")
 
 
 def _floor_check(bound: CostBound | None, J_exact: float, what: str, notes: list[str]) -> CostBound | None:

@@ -281,6 +281,9 @@ def load_model(
             raise ModelFileError(f"{key}: not valid TOML ({exc})") from None
         except RecursionError:
             raise ModelFileError(f"{key}: not valid TOML: nested too deeply to read") from None
+        except ValueError as exc:  # Python's cap on integer literals (4300 digits)
+            raise ModelFileError(f"{key}: cannot read a number in it ({str(exc).split(';')[0]}); write it as a "
+                                 "float such as 1e300, or smaller") from None
     else:
         data = loads_json(text, source=key, error=ModelFileError)
     try:

@@ -152,6 +152,11 @@ def reference_summary(plant: Plant, *, max_full_states: int | None = MAX_FULL_ST
     """
     from ..errors import ComputationError, ModelError
 
+    if not isinstance(plant, Plant):
+        hint = f" (load it first: load_model({plant!r}))" if isinstance(plant, str) else ""
+        raise ModelError(f"reference_summary takes a Plant from sptoolbox.models.load_model; got "
+                         f"{type(plant).__name__}{hint}" + ("; a clustered network has network_reference_summary"
+                                                             if hasattr(plant, "network") else ""))
     s, d = plant.system, plant.design
     x0, S0 = d.x0, plant.initial_covariance  # one of the two is None
     y0 = None if x0 is None else s.T @ x0
