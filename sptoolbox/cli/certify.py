@@ -8,6 +8,7 @@ heavy is imported until a command runs. Exit status: 0 when a verdict was reache
 from __future__ import annotations
 
 import argparse
+import sys
 import math
 from typing import Any
 
@@ -108,7 +109,13 @@ def _cmd_certify(args: argparse.Namespace) -> int:
         print_json(cert.to_dict())
     else:
         print(cert)
-    return EXIT_OK if cert.stable is not None else EXIT_FAILED
+    if cert.stable is None:
+        # Exit status 1 comes with its one line, as every failure does (the notes above say more).
+        eig = {True: "stable", False: "not stable", None: "undecided"}[cert.stable_eigenvalues]
+        print(f"error: no stability verdict: the certificate's status is {cert.status!r} and the eigenvalues say "
+              f"{eig} (max Re {cert.max_real_eig:.4g}); see the notes", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def _cmd_qsize(args: argparse.Namespace) -> int:

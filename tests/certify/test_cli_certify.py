@@ -65,8 +65,11 @@ def test_certify_no_verdict_exits_1(capsys, gain_json, monkeypatch):
         raise cp.error.SolverError("forced")
 
     monkeypatch.setattr(cp.Problem, "solve", fail)
-    code, out, _ = run(capsys, "certify", "chow-kokotovic", "--gain", gain_json, "--json")
+    code, out, err = run(capsys, "certify", "chow-kokotovic", "--gain", gain_json, "--json")
     assert code == 1 and json.loads(out)["status"] == "solver_failed"
+    # (exit status 1 came with an empty stderr)
+    assert err == ("error: no stability verdict: the certificate's status is 'solver_failed' and the eigenvalues "
+                   "say stable (max Re -0.5368); see the notes\n")
 
 
 @pytest.mark.parametrize(
