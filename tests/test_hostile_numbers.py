@@ -149,3 +149,13 @@ def test_an_integer_of_5000_digits_is_refused_naming_the_file(capsys, tmp_path, 
     err = capsys.readouterr().err
     assert err.startswith(f"error: {path}: cannot read a number in it (Exceeds the limit (4300 digits)")
     assert len(err.splitlines()) == 1
+
+
+def test_a_null_entry_is_named_as_null(capsys, tmp_path):
+    # (it was "non-finite entry (NaN or inf)": numpy reads None as NaN)
+    def null(data):
+        data["A11"][0][1] = None
+
+    path = _model(tmp_path, "null.json", null)
+    assert main(["reference", str(path)]) == 2
+    assert "A11 must be a numeric matrix; found null (an empty entry) in it" in capsys.readouterr().err

@@ -40,6 +40,17 @@ def _first_leaf(value: Any, types: tuple[type, ...], kinds: str) -> Any:
     return None
 
 
+def _holds_none(value: Any) -> bool:
+    """Whether a nested list (or object array) holds None: JSON's ``null``, which numpy would read as NaN."""
+    if value is None:
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind == "O" and any(_holds_none(v) for v in value.ravel().tolist())
+    if isinstance(value, list | tuple):
+        return any(_holds_none(v) for v in value)
+    return False
+
+
 def _refuse_non_numbers(value: Any, name: str, kind: str) -> None:
     text = first_text(value)
     if text is not None:
@@ -47,6 +58,8 @@ def _refuse_non_numbers(value: Any, name: str, kind: str) -> None:
     flag = first_boolean(value)
     if flag is not None:
         raise ModelError(f"{name} must be a numeric {kind}; found the boolean {flag} in it (write 1 or 0)")
+    if _holds_none(value):
+        raise ModelError(f"{name} must be a numeric {kind}; found null (an empty entry) in it")
     z = _first_leaf(value, (complex, np.complexfloating), "c")
     if z is not None:
         # (numpy would drop the imaginary part with a warning, and the result would be another matrix)

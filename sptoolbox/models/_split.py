@@ -175,7 +175,9 @@ def split_coordinates(
         check_shape(T_, (r, n), "T", f"one column per state, n = {n}")
         if not 1 <= r < n:
             raise ModelError(f"T must have between 1 and n - 1 = {n - 1} rows; found {r}")
-        sv = np.linalg.svd(T_, compute_uv=False)
+        # (rows scaled to unit length first: the rank is about their directions, not a 1e200 against 1e-200 scale)
+        peak = np.max(np.abs(T_), axis=1, keepdims=True)  # (max-abs: the 2-norm of a 1e200 row overflows)
+        sv = np.linalg.svd(T_ / np.where(peak > 0, peak, 1.0), compute_uv=False)
         rank = int(np.sum(sv > 1e-12 * sv[0])) if sv[0] > 0 else 0
         if rank < r:
             # (the complement G = null(T) would then have more than n - r rows, and [T; G] would not be square)

@@ -159,3 +159,10 @@ def test_a_rank_deficient_T_is_refused_with_its_rank(T, rank):
     with pytest.raises(ModelError, match=f"^T has rank {rank} but {len(T)} rows: its rows must be linearly "
                        "independent"):
         decompose(A, B, T=np.array(T))
+
+
+def test_the_rank_of_T_is_about_its_rows_directions_not_their_scale():
+    A, B, _ = _two_mode_plant(10.0)
+    T = np.array([[1e-20, 0.0, 0.0]])  # one row, tiny but independent: rank 1, accepted
+    d = decompose(A, B, T=T)
+    assert d.T.shape == (1, 3)
