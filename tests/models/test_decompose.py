@@ -162,7 +162,8 @@ def test_a_rank_deficient_T_is_refused_with_its_rank(T, rank):
 
 
 def test_the_rank_of_T_is_about_its_rows_directions_not_their_scale():
+    # Two independent rows of scales 1e200 and 1e-200 were called "rank 1"; now the rank test passes them and the
+    # conditioning test of [T; G] is what refuses them.
     A, B, _ = _two_mode_plant(10.0)
-    T = np.array([[1e-20, 0.0, 0.0]])  # one row, tiny but independent: rank 1, accepted
-    d = decompose(A, B, T=T)
-    assert d.T.shape == (1, 3)
+    with pytest.raises(ModelError, match=r"^\[T; G\] is singular"):
+        decompose(A, B, T=np.array([[1e200, 0.0, 0.0], [0.0, 1e-200, 0.0]]))
