@@ -36,13 +36,15 @@ class Certificate:
         The same gain on ``[y; z]``.
     stable : bool or None
         Verdict at ``eps``: ``True`` only with a re-checked Lyapunov certificate that the eigenvalues
-        confirm, ``False`` only when the LMI is infeasible and an eigenvalue has Re >= 0, ``None``
-        otherwise (solver failure, inaccurate answer, disagreement): see ``status``.
+        confirm (the decay-rate one at eps, or the eps_bar cover when it holds eps), ``False`` only when the
+        LMI is infeasible and an eigenvalue has Re >= 0, ``None`` otherwise (solver failure, inaccurate answer,
+        disagreement): see ``status``.
     status : str
         Status of the stability certificate: ``"optimal"`` (LMI), ``"solved"`` (Lyapunov equation),
         ``"infeasible"``, ``"marginal"``, ``"optimal_inaccurate"``, ``"infeasible_inaccurate"``,
-        ``"unverified"``, ``"time_limit"``, ``"solver_failed"`` or ``"inconsistent"`` (certificate and
-        eigenvalues disagree).
+        ``"unverified"``, ``"time_limit"``, ``"solver_failed"``, ``"inconsistent"`` (certificate and
+        eigenvalues disagree) or ``"eps_bar"`` (the decay-rate certificate at eps failed, but the re-checked
+        eps_bar cover holds eps and the eigenvalues agree: stable).
     method : str
         ``"lmi"`` (decay-rate LMI) or ``"lyapunov-equation"`` (fallback for large n or ``lmi=False``).
     solver : str

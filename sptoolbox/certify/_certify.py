@@ -198,6 +198,14 @@ def certify(
             notes.append(f"eps_bar: {eb.note}")
         if eb.value is not None and upper is not None and eb.value > upper:
             notes.append("eps_bar exceeds the exact eps*: one of the two is wrong; do not trust either")
+        elif (stable is None and eig_ok is True and eb.status == "optimal" and eb.value is not None
+              and sys_.eps <= eb.value):
+            # The eps_bar cover is itself a re-checked Lyapunov certificate, for every eps in (0, eps_bar]: when it
+            # holds the plant's eps and the eigenvalues agree, it decides what the decay-rate LMI at eps could not
+            # (on stiff loops at eps = 1e-8 that LMI may fail its re-check while the cover passes).
+            stable, status = True, "eps_bar"
+            notes.append(f"verdict from the eps_bar certificate, which covers eps = {sys_.eps:g} (the decay-rate "
+                         f"certificate at eps: {decay.status})")
         W = w.Q_full + loop.K_full.T @ w.R @ loop.K_full
         piece = next((p for p in eb.pieces if sys_.eps <= p.upper), None)
         if piece is not None:

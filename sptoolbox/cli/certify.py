@@ -8,8 +8,8 @@ heavy is imported until a command runs. Exit status: 0 when a verdict was reache
 from __future__ import annotations
 
 import argparse
-import sys
 import math
+import sys
 from typing import Any
 
 from ._common import (

@@ -187,3 +187,26 @@ def test_lti_plant_costs_over_x0_in_x_whatever_the_gain_coordinates():
     assert on_x.to_dict()["state_coordinates"] == "x"
     assert_allclose(on_x.to_dict()["K_full"], plant.gain_to_original(sol.K), rtol=1e-10, atol=1e-12)
     assert_allclose(on_x.K_full, sol.K, rtol=1e-10, atol=1e-12)
+
+
+def test_the_eps_bar_cover_decides_when_the_decay_certificate_at_eps_fails(monkeypatch):
+    # A stiff loop (eps 6e-8) had its eps_bar cover proven over (0, 0.041] while the decay-rate LMI at eps failed
+    # its re-check: "NO VERDICT" although a re-checked certificate held eps.
+    import sptoolbox.certify._certify as cc
+    from sptoolbox.certify._decay import DecayRate
+    from sptoolbox.models import load_model
+    from sptoolbox.reference import slow_lqr
+
+    def unverified(loop, **kwargs):
+        return DecayRate(value=None, status="unverified", method="lmi", eps=loop.system.eps, alpha_eig=0.5)
+
+    plant = load_model("chow-kokotovic")
+    Kbar = slow_lqr(plant.system, plant.design.Q, plant.design.R).K
+    monkeypatch.setattr(cc, "decay_rate_lmi", unverified)
+    cert = certify(plant, Kbar, rtol=1e-2, max_pieces=2)
+    assert cert.stable is True and cert.status == "eps_bar"
+    assert cert.eps_bar_lmi >= plant.system.eps
+    assert any(n.startswith("verdict from the eps_bar certificate, which covers eps = 0.01") for n in cert.notes)
+    # An eps outside the cover gets no such verdict.
+    cert = certify(plant, Kbar, rtol=1e-2, max_pieces=2, eps=2e3)
+    assert cert.stable is None or cert.status != "eps_bar"
