@@ -134,18 +134,19 @@ def stability(A: Any, margin: float | None = None, *, scale: float | None = None
         return Stability(True, "stable", margin)
     relative = HURWITZ_RTOL * np.abs(lam)
     # Why not: right of the axis beyond the error (unstable); on the axis at the eigenvalue's own size, within
-    # HURWITZ_RTOL max(1, |lambda|) (marginal: a zero or undamped mode); otherwise left of the axis, but by less
-    # than the eigenvalue's error bound (unresolved: double precision cannot decide).
+    # HURWITZ_RTOL max(1, |lambda|) (marginal: a zero or undamped mode); otherwise off the axis, but by less than
+    # the eigenvalue's error bound (unresolved: double precision cannot decide).
     fail = ~ok
     lam_f, bound_f = lam[fail], bound[fail]
     unstable = lam_f.real > np.maximum(bound_f, relative[fail])
-    unresolved = ~unstable & (lam_f.real < -HURWITZ_RTOL * np.maximum(1.0, np.abs(lam_f)))
+    unresolved = ~unstable & (np.abs(lam_f.real) > HURWITZ_RTOL * np.maximum(1.0, np.abs(lam_f)))
     if np.any(unstable):
         status, reason = "unstable", f"{int(unstable.sum())} unstable eigenvalue(s) ({_listed(lam_f[unstable])})"
     elif np.all(unresolved):
         status = "unresolved"
         i = int(np.argmax(bound_f))
-        reason = (f"{lam_f.size} eigenvalue(s) ({_listed(lam_f)}) left of the imaginary axis by less than their "
+        side = "left of" if np.all(lam_f.real < 0) else "off"
+        reason = (f"{lam_f.size} eigenvalue(s) ({_listed(lam_f)}) {side} the imaginary axis by less than their "
                   f"round-off error bound {bound_f[i]:.2g} (the matrix's norm is {norm:.3g}), which double precision "
                   "cannot resolve")
     else:
@@ -167,7 +168,8 @@ def _pair_bounds(M: np.ndarray, scale: float, norm: float) -> tuple[np.ndarray, 
     lam = lam * unit
     overlap = np.abs(np.sum(np.conj(vl) * vr, axis=0))
     kappa = np.where(overlap > 0, 1.0 / np.maximum(overlap, np.finfo(float).tiny), np.inf)
-    bound = EIG_SAFETY * np.finfo(float).eps * norm * kappa
+    with np.errstate(over="ignore"):  # (an overflowing bound is inf: the eigenvalue is undecidable)
+        bound = EIG_SAFETY * np.finfo(float).eps * norm * kappa
     near = np.abs(lam.real) < HURWITZ_RTOL * scale
     relative = HURWITZ_RTOL * np.abs(lam)
     ok = (lam.real < -bound) & ~(near & ~(lam.real < -relative))

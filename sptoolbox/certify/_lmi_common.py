@@ -150,7 +150,8 @@ def balance(AF: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     import scipy.linalg as sla
 
-    AFb, (d, _) = sla.matrix_balance(AF, permute=False, separate=True)
+    with np.errstate(invalid="ignore", over="ignore"):  # (scipy casts its scalings; entries near 1e300 warn)
+        AFb, (d, _) = sla.matrix_balance(AF, permute=False, separate=True)
     return AFb, np.asarray(d, dtype=float)
 
 

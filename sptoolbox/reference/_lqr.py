@@ -41,7 +41,8 @@ def _uncontrollable_mode(A: np.ndarray, B: np.ndarray, *, closed: bool) -> compl
     # Balance first (D^-1 A D, D^-1 B: the same modes, the same rank test), so that a stiff plant's 1/eps rows and
     # columns are brought to the size of the others.
     try:
-        _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+        with np.errstate(invalid="ignore", over="ignore"):  # (scipy casts its scalings; huge entries warn)
+            _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
         A, B = A * (d[None, :] / d[:, None]), B / d[:, None]
     except (ValueError, np.linalg.LinAlgError):  # pragma: no cover
         pass
