@@ -277,3 +277,18 @@ def test_the_learners_own_warnings_are_the_toolboxs():
 
     assert issubclass(ConditioningWarning, SptoolboxWarning) and issubclass(ConditioningWarning, RuntimeWarning)
     assert issubclass(ConvergenceWarning, SptoolboxWarning) and issubclass(ConvergenceWarning, RuntimeWarning)
+
+
+def test_a_rank_failure_on_a_record_long_enough_does_not_advise_the_same_record(chow_kokotovic, monkeypatch):
+    # (a campaign saw "--samples 3927" advised to a run that used 3927)
+    from sptoolbox.errors import RankError
+    from sptoolbox.learn import SlowStateADP
+
+    def rank_deficient(self, *args, **kwargs):
+        raise RankError("Theta_0 has numerical rank 3 of the 5 needed; widen the band")
+
+    monkeypatch.setattr(SlowStateADP, "fit", rank_deficient)
+    with pytest.raises(RankError, match=r"the record \(2000 intervals\) already meets that, so the data are "
+                       r"ill-conditioned rather than short") as info:
+        run_learning(chow_kokotovic, "slow", LearningSettings(n_intervals=2000))
+    assert "--samples" not in str(info.value)

@@ -198,10 +198,18 @@ def run_experiment(
             # The learner, blind to the fast modes, may advise more bandwidth; a reduced learner's band must stay
             # below them, so the record is the way out: keep the learner's diagnosis, replace its advice.
             text = text.split("; ")[0]
+        needed = int(np.ceil(seconds / settings.interval))
+        if settings.n_intervals is not None and needed <= settings.n_intervals:
+            # The record already has that length: the rule of thumb is met, so more of it is not the way out
+            # (it was advising the very --samples in use); the band and the plant's conditioning are.
+            advice = (f"the record ({settings.n_intervals} intervals) already meets that, so the data are "
+                      "ill-conditioned rather than short: widen the band (--band) or check the slow coordinates "
+                      "(T) for near-dependent rows")
+        else:
+            advice = f"--samples {needed} at --interval {settings.interval:g}"
         raise RankError(
             f"{text}; here the band ends at {settings.band[1]:.4g} rad/s ({where}), so "
-            f"{unknowns} unknowns need about {seconds:.3g} s of learning data: "
-            f"--samples {int(np.ceil(seconds / settings.interval))} at --interval {settings.interval:g}"
+            f"{unknowns} unknowns need about {seconds:.3g} s of learning data: {advice}"
         ) from None
     t2 = time.perf_counter()
     verdict = spec.judge(plant, est.K_)
