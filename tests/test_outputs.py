@@ -299,3 +299,22 @@ def test_a_full_disk_at_the_last_file_leaves_none_and_a_rerun_works(capsys, tmp_
     code, out, err = run(capsys, *command, "--out", str(out_dir))  # the rerun is not refused
     assert code == 0, err
     assert set(files) <= set(only(out_dir))
+
+
+@pytest.mark.parametrize("argv", [["gap", "chow-kokotovic", "--seeds", "0", "--out", ""],
+                                  ["atlas", "chow-kokotovic", "--out", " "],
+                                  ["simulate", "chow-kokotovic", "--out", ""],
+                                  ["learn", "chow-kokotovic", "--data", ""]])
+def test_an_empty_path_is_refused_not_taken_as_no_path(capsys, argv):
+    # (`--out ''` from an unset shell variable: exit 0, nothing written)
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and "expected a path, got an empty string" in err and out == ""
+
+
+@pytest.mark.parametrize(("command", "name"), [(["gap", "chow-kokotovic", "--seeds", "0"], "gap.csv"),
+                                               (["atlas", "chow-kokotovic"], "atlas.png")])
+def test_an_output_name_that_is_a_folder_is_refused_before_computing(capsys, tmp_path, monkeypatch, command, name):
+    (tmp_path / name).mkdir()
+    monkeypatch.setattr("sptoolbox.models.load_model", fail_if_called)
+    code, out, err = run(capsys, *command, "--out", str(tmp_path), "--force")
+    assert code == 2 and f"{tmp_path / name}: is a directory" in err

@@ -102,6 +102,8 @@ def check_output_folder(folder: str | os.PathLike[str], names: Mapping[str, str]
     paths = {key: folder / name for key, name in names.items()}
     for p in paths.values():
         _refuse_link(p, "file")
+        if p.is_dir():  # (it failed only after the computation, naming the temporary file)
+            raise OutputError(f"{p}: is a directory; the command writes a file of that name in {label} {folder}")
     existing = [str(p) for p in paths.values() if p.exists()]
     if existing and not force:
         raise OutputError(f"{existing[0]}: exists; refusing to overwrite it (pass --force)")

@@ -87,6 +87,14 @@ def _nonneg_int(text: str) -> int:
     return value
 
 
+def _path(text: str) -> str:
+    """An argparse type: a file or folder name, not empty (``--out ''`` from an unset shell variable was taken as
+    "no --out" and the command wrote nothing with exit 0)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a path, got an empty string")
+    return text
+
+
 def _band(text: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in text.split(","))

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ._common import EXIT_OK, SYSTEM_HELP, _positive_int, print_json, print_table
+from ._common import EXIT_OK, SYSTEM_HELP, _path, _positive_int, print_json, print_table
 
 __all__ = ["register", "OUTPUT_FILES", "DEFAULT_BAND_RATIOS", "DEFAULT_RECORD_FRACTIONS"]
 
@@ -64,7 +64,7 @@ def register(sub: Any) -> None:
                    + ",".join(f"{r:g}" for r in DEFAULT_BAND_RATIOS) + ")")
     p.add_argument("--intervals", type=_number_list(int, "integers >= 1"), default=None,
                    metavar="LIST", help="learning intervals of 0.01 s per run (default: "
-                   + ", ".join(f"{100 * f:g} %" for f in DEFAULT_RECORD_FRACTIONS) + " of the plant's own default "
+                   + ", ".join(f"{100 * f:g} %%" for f in DEFAULT_RECORD_FRACTIONS) + " of the plant's own default "
                    "record; 50,100,200,500,1000,2000 on chow-kokotovic)")
     p.add_argument("--seeds", type=_positive_int, default=5, metavar="N",
                    help="exploration seeds 0..N-1 per cell (default 5); a cell's class is their majority")
@@ -73,7 +73,8 @@ def register(sub: Any) -> None:
                        help="run the learning tasks on N local processes (default: serially)")
     where.add_argument("--scheduler", metavar="ADDR",
                        help="run them on a Dask cluster, e.g. tcp://host:8786 (needs sptoolbox[dask])")
-    p.add_argument("--out", metavar="DIR", help="write atlas.json (what --json prints) and atlas.png (the map)")
+    p.add_argument("--out", type=_path, metavar="DIR",
+                   help="write atlas.json (what --json prints) and atlas.png (the map)")
     p.add_argument("--force", action="store_true", help="overwrite the files in DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table (no progress bar)")
     p.set_defaults(func=_cmd_atlas)

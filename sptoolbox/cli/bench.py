@@ -16,7 +16,7 @@ from types import ModuleType
 from typing import Any
 
 from ..errors import SptoolboxError
-from ._common import EXIT_FAILED, EXIT_OK, _positive_int, print_json
+from ._common import EXIT_FAILED, EXIT_OK, _path, _positive_int, print_json
 
 __all__ = ["BenchError", "SuiteNotFoundError", "find_suite", "load_suite", "register"]
 
@@ -127,8 +127,8 @@ def register(sub: Any) -> None:
     p.add_argument("--case", dest="cases", action="extend", nargs="+", metavar="NAME",
                    help="run only these cases (repeatable; default: all; see --list)")
     p.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
-    p.add_argument("--suite", metavar="DIR", help="the benchmarks/ directory (default: next to the package, "
-                   "else ./benchmarks)")
+    p.add_argument("--suite", type=_path, metavar="DIR",
+                   help="the benchmarks/ directory (default: next to the package, else ./benchmarks)")
     p.add_argument("--blas-threads", type=_positive_int, default=None, metavar="N",
                    help="set OPENBLAS_NUM_THREADS, OMP_NUM_THREADS and MKL_NUM_THREADS to N before numpy loads "
                    "(default: leave the environment alone); on a shared machine 1 gives steadier timings")

@@ -20,6 +20,7 @@ from ._common import (
     _band,
     _nonneg_float,
     _nonneg_int,
+    _path,
     _positive_int,
     print_json,
     print_table,
@@ -96,7 +97,7 @@ def register(sub: Any) -> None:
                        help="run them on a Dask cluster, e.g. tcp://host:8786 (needs sptoolbox[dask])")
     p.add_argument("--confidence", type=_level, default=0.95, metavar="LEVEL",
                    help="level of the slopes' confidence intervals (default 0.95)")
-    p.add_argument("--out", metavar="DIR",
+    p.add_argument("--out", type=_path, metavar="DIR",
                    help="write gap.csv (the rows), gap.json (what --json prints) and gap.png (the figure) to DIR")
     p.add_argument("--force", action="store_true", help="overwrite the files in DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table (no progress bar)")

@@ -9,7 +9,7 @@ import argparse
 import time
 from typing import Any
 
-from ._common import EXIT_OK, _nonneg_float, _positive_float, print_json, print_table
+from ._common import EXIT_OK, _nonneg_float, _path, _positive_float, print_json, print_table
 
 __all__ = ["register"]
 
@@ -50,7 +50,7 @@ def register(sub: Any) -> None:
         "checked like every model file before it is written (the slow/fast split of T).",
     )
     p.add_argument("case", metavar="CASE", help=CASES_HELP)
-    p.add_argument("--out", required=True, metavar="FILE", help="model file to write, .json or .toml")
+    p.add_argument("--out", required=True, type=_path, metavar="FILE", help="model file to write, .json or .toml")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     p.add_argument("--areas", type=_areas_arg, default=None, metavar="R",
                    help="number of areas, or the areas as machine names ('G1,G2;G3,G4'); default: where the "
@@ -67,7 +67,8 @@ def register(sub: Any) -> None:
     p.add_argument("--damping", type=_damping_arg, default=0.5, metavar="D",
                    help="classical machines: D_i = D M_i (1/s; default 0.5, every swing mode then decays at "
                         "0.25 1/s); 'case' keeps the case's D")
-    p.add_argument("--addfile", metavar="DYR", default=None, help="the .dyr dynamic data of a .raw case file")
+    p.add_argument("--addfile", type=_path, metavar="DYR", default=None,
+                   help="the .dyr dynamic data of a .raw case file")
     p.add_argument("--min-gap", type=_positive_float, default=None, metavar="G",
                    help="write min_gap = G into the file: the smallest accepted ratio of the fast block's slowest "
                         "mode to the slow model's fastest (default 1.5)")

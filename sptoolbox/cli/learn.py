@@ -18,6 +18,7 @@ from ._common import (
     _fmt,
     _nonneg_float,
     _nonneg_int,
+    _path,
     _positive_float,
     _positive_int,
     add_min_gap,
@@ -86,8 +87,9 @@ def register(sub: Any) -> None:
                    help="relative stopping rule ||P_k - P_(k-1)|| < TOL max(1, ||P_k||) (default 1e-8)")
     p.add_argument("--max-iter", type=_positive_int, default=50, metavar="N",
                    help="maximum Kleinman iterations (default 50); not converging is a failure (exit 1)")
-    p.add_argument("--data", metavar="FILE", help="learn from recorded data (.csv or .npz) instead of simulating")
-    p.add_argument("--design", metavar="FILE", help="model file whose [design] table gives the weights "
+    p.add_argument("--data", type=_path, metavar="FILE",
+                   help="learn from recorded data (.csv or .npz) instead of simulating")
+    p.add_argument("--design", type=_path, metavar="FILE", help="model file whose [design] table gives the weights "
                    "(default: SYSTEM's)")
     p.add_argument("--workers", type=_positive_int, default=1, metavar="N",
                    help="threads for the per-cluster iterations of --learner decentral (default 1; same result for "
@@ -102,7 +104,7 @@ def register(sub: Any) -> None:
                        description="Simulate the exploration experiment of `sptoolbox learn` and write the "
                        "trajectory (t, y, x, u) to FILE.")
     p.add_argument("system", metavar="SYSTEM", help=SYSTEM_HELP)
-    p.add_argument("--out", required=True, metavar="FILE", help="output file, .csv or .npz")
+    p.add_argument("--out", required=True, type=_path, metavar="FILE", help="output file, .csv or .npz")
     p.add_argument("--learner", choices=("slow", "full"), default="slow",
                    help="whose experiment to simulate (behaviour gain and exploration band); default slow")
     _add_experiment_args(p)
@@ -115,7 +117,7 @@ def register(sub: Any) -> None:
                        "compare with Kbar, the paper's learned K, the full LQR and the full-state learner.")
     p.add_argument("--eps", type=_positive_float, help="override the plant's eps (default 0.01)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the exploration design")
-    p.add_argument("--figure", default=None, metavar="PATH",
+    p.add_argument("--figure", default=None, type=_path, metavar="PATH",
                    help="where to save the convergence figure of P_k and K_k (needs matplotlib; an existing PATH is "
                    f"refused without --force; default {DEMO_FIGURE}, which is kept with a note if it exists)")
     p.add_argument("--no-figure", action="store_true", help="do not save the figure")

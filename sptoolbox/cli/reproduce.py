@@ -10,7 +10,7 @@ import argparse
 import sys
 from typing import Any
 
-from ._common import EXIT_OK, _nonneg_int, print_json
+from ._common import EXIT_OK, _nonneg_int, _path, print_json
 
 DEFAULT_OUT = "sptoolbox-report"
 
@@ -23,7 +23,7 @@ def register(sub: Any) -> None:
         "write report.md, report.html and figures/ into DIR, with a 'paper vs sptoolbox' table for every "
         "published number. An existing report is replaced only with --force.",
     )
-    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+    p.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
                    help=f"report directory (default ./{DEFAULT_OUT}); must not exist, be empty, or hold a report")
     p.add_argument("--force", action="store_true", help="replace an existing report in DIR")
     p.add_argument("--quick", action="store_true",

@@ -34,3 +34,21 @@ def test_no_cli_module_imports_the_cli_package():
 def test_python_m_runs_the_command(module):
     proc = subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0 and proc.stdout == "sptoolbox 0.1.0\n"
+
+
+def test_every_command_prints_its_help():
+    # (`sptoolbox atlas --help` was a traceback: a bare % in a help text is an argparse format error)
+    import contextlib
+    import io
+
+    from sptoolbox.cli import build_parser
+
+    parser = build_parser()
+    commands = parser._subparsers._group_actions[0].choices
+    assert len(commands) >= 10
+    for name in commands:
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf), pytest.raises(SystemExit) as info:
+            parser.parse_args([name, "--help"])
+        assert info.value.code == 0, name
+        assert buf.getvalue().startswith(f"usage: sptoolbox {name}"), name
