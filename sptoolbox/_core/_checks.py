@@ -68,10 +68,10 @@ class Stability:
     stable : bool
         Every eigenvalue is left of the imaginary axis beyond its round-off error.
     status : {"stable", "unstable", "marginal", "unresolved"}
-        ``"unstable"``: an eigenvalue right of the axis beyond round-off; ``"marginal"``: one on the axis within
-        round-off (a zero or undamped mode); ``"unresolved"``: every eigenvalue computes left of the axis, but one
-        lies within its own error bound of it (the matrix's entries span too many orders of magnitude for double
-        precision to decide).
+        ``"unstable"``: an eigenvalue right of the axis beyond round-off; ``"marginal"``: one on the axis, known to
+        round-off at its own size (a zero or undamped mode); ``"unresolved"``: one within its own error bound of
+        the axis, a bound larger than round-off at its size (the matrix's entries span too many orders of
+        magnitude, or the eigenvalue is ill-conditioned: double precision cannot decide).
     margin : float
         Largest real part of the computed eigenvalues (``-inf`` for an empty matrix, ``nan`` with a non-finite
         entry).
@@ -134,23 +134,25 @@ def stability(A: Any, margin: float | None = None, *, scale: float | None = None
         return Stability(True, "stable", margin)
     relative = HURWITZ_RTOL * np.abs(lam)
     # Why not: right of the axis beyond the error (unstable); on the axis at the eigenvalue's own size, within
-    # HURWITZ_RTOL max(1, |lambda|) (marginal: a zero or undamped mode); otherwise off the axis, but by less than
-    # the eigenvalue's error bound (unresolved: double precision cannot decide).
+    # HURWITZ_RTOL max(1, |lambda|), and known to that accuracy (marginal: a zero or undamped mode); otherwise
+    # within an error bound too large to tell (unresolved: double precision cannot decide).
     fail = ~ok
     lam_f, bound_f = lam[fail], bound[fail]
     unstable = lam_f.real > np.maximum(bound_f, relative[fail])
-    unresolved = ~unstable & (np.abs(lam_f.real) > HURWITZ_RTOL * np.maximum(1.0, np.abs(lam_f)))
+    own = HURWITZ_RTOL * np.maximum(1.0, np.abs(lam_f))
+    # On the axis only when the eigenvalue is known that well: a huge gain's slow eigenvalue -0.4 may compute as 0
+    # with an error bound of 6e4, which is no zero mode.
+    marginal = ~unstable & (np.abs(lam_f.real) <= own) & (bound_f <= own)
     if np.any(unstable):
         status, reason = "unstable", f"{int(unstable.sum())} unstable eigenvalue(s) ({_listed(lam_f[unstable])})"
-    elif np.all(unresolved):
+    elif not np.any(marginal):
         status = "unresolved"
         i = int(np.argmax(bound_f))
-        side = "left of" if np.all(lam_f.real < 0) else "off"
-        reason = (f"{lam_f.size} eigenvalue(s) ({_listed(lam_f)}) {side} the imaginary axis by less than their "
-                  f"round-off error bound {bound_f[i]:.2g} (the matrix's norm is {norm:.3g}), which double precision "
-                  "cannot resolve")
+        reason = (f"{lam_f.size} eigenvalue(s) ({_listed(lam_f)}) within round-off of the imaginary axis (error "
+                  f"bound {bound_f[i]:.2g}; the matrix's norm is {norm:.3g}): on the axis, or off it by less than "
+                  "double precision resolves")
     else:
-        axis = lam_f[~unresolved]
+        axis = lam_f[marginal]
         status = "marginal"
         reason = (f"{axis.size} eigenvalue(s) on the imaginary axis ({_listed(axis)}): undamped or integrating "
                   "modes")

@@ -58,6 +58,9 @@ def _refuse_non_numbers(value: Any, name: str, kind: str) -> None:
     flag = first_boolean(value)
     if flag is not None:
         raise ModelError(f"{name} must be a numeric {kind}; found the boolean {flag} in it (write 1 or 0)")
+    if isinstance(value, np.ndarray) and value.dtype.kind not in "biufcO":
+        # (datetime64, timedelta64 and structured arrays convert to floats without complaint)
+        raise ModelError(f"{name} must be a numeric {kind}; found an array of dtype {value.dtype}")
     if _holds_none(value):
         raise ModelError(f"{name} must be a numeric {kind}; found null (an empty entry) in it")
     z = _first_leaf(value, (complex, np.complexfloating), "c")

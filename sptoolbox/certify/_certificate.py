@@ -353,7 +353,8 @@ class Certificate:
             "u = -K [y; z] (full-state gain)" if self.transform is None else "u = -K x (full-state gain)")
         name = f" '{self.system_name}'" if self.system_name else ""
         verdict = {True: "STABLE", False: "UNSTABLE", None: "NO VERDICT"}[self.stable]
-        agree = {True: "stable", False: "unstable", None: "marginal"}[self.stable_eigenvalues]
+        # (False: unstable or on the axis; None: within round-off of the axis, undecided)
+        agree = {True: "stable", False: "not stable", None: "undecided"}[self.stable_eigenvalues]
         lines = [
             f"Certificate for {kind} on the full plant{name} at eps = {self.eps:g}",
             f"  verdict           {verdict}  [{self.method}, {self.solver}: {self.status}; eigenvalues say {agree}, "

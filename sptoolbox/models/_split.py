@@ -177,14 +177,16 @@ def split_coordinates(
             raise ModelError(f"T must have between 1 and n - 1 = {n - 1} rows; found {r}")
         # (rows scaled to unit length first: the rank is about their directions, not a 1e200 against 1e-200 scale)
         peak = np.max(np.abs(T_), axis=1, keepdims=True)  # (max-abs: the 2-norm of a 1e200 row overflows)
-        sv = np.linalg.svd(T_ / np.where(peak > 0, peak, 1.0), compute_uv=False)
+        T_unit = T_ / np.where(peak > 0, peak, 1.0)
+        sv = np.linalg.svd(T_unit, compute_uv=False)
         rank = int(np.sum(sv > 1e-12 * sv[0])) if sv[0] > 0 else 0
         if rank < r:
             # (the complement G = null(T) would then have more than n - r rows, and [T; G] would not be square)
             raise DimensionError(f"T has rank {rank} but {r} rows: its rows must be linearly independent (each slow "
                                  "state a different combination of the states x)")
         if G is None:
-            G_ = sla.null_space(T_).T
+            # From the row-scaled T: null(T) of a row of 1e-17 would see one row fewer and give n - r + 1 rows.
+            G_ = sla.null_space(T_unit, rcond=1e-12).T
         else:
             G_ = as_matrix(G, "G")
             check_shape(G_, (n - r, n), "G", "n - r rows, one column per state")

@@ -161,7 +161,8 @@ def reference_summary(plant: Plant, *, max_full_states: int | None = MAX_FULL_ST
     x0, S0 = d.x0, plant.initial_covariance  # one of the two is None
     y0 = None if x0 is None else s.T @ x0
     S0_y = None if S0 is None else s.T @ S0 @ s.T.T
-    if max_full_states is not None and (int(max_full_states) != max_full_states or max_full_states < 1):
+    if max_full_states is not None and (isinstance(max_full_states, bool) or not isinstance(max_full_states, int)
+                                        or max_full_states < 1):
         raise ModelError(f"max_full_states must be a positive integer or None; got {max_full_states!r}")
     n = s.n_states
 

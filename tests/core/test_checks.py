@@ -143,7 +143,9 @@ def test_check_time_grid():
     (np.array([[0.0, 1.0], [-49.0, 0.0]]), "marginal", "2 eigenvalue(s) on the imaginary axis (+-7j)"),
     (np.diag([-1.0, -1e-15]), "marginal", "1 eigenvalue(s) on the imaginary axis"),
     # stable in exact arithmetic, but -1e-6 is inside its error bound 1000 u 1e12 = 0.2: not decidable
-    (np.diag([-1e12, -1e-6]), "unresolved", "1 eigenvalue(s) (-1e-06) left of the imaginary axis by less than"),
+    (np.diag([-1e12, -1e-6]), "unresolved", "1 eigenvalue(s) (-1e-06) within round-off of the imaginary axis"),
+    # a true zero beside a fast mode: not stable either way, and the reason says both readings
+    (np.diag([-1e9, 0.0]), "unresolved", "1 eigenvalue(s) (0) within round-off of the imaginary axis"),
     (np.array([[1.0, np.inf], [0.0, -1.0]]), "unresolved", "the matrix has a non-finite entry"),
 ])
 def test_stability_names_its_status_and_reason(A, status, reason):

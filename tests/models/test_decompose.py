@@ -167,3 +167,10 @@ def test_the_rank_of_T_is_about_its_rows_directions_not_their_scale():
     A, B, _ = _two_mode_plant(10.0)
     with pytest.raises(ModelError, match=r"^\[T; G\] is singular"):
         decompose(A, B, T=np.array([[1e200, 0.0, 0.0], [0.0, 1e-200, 0.0]]))
+
+
+def test_a_tiny_row_of_T_is_refused_by_the_conditioning_test_not_by_numpy():
+    # (null(T) saw one row fewer and [T; G] was not square: "Last 2 dimensions of the array must be square")
+    A, B, _ = _two_mode_plant(10.0)
+    with pytest.raises(ModelError, match=r"^\[T; G\] is singular"):
+        decompose(A, B, T=np.array([[1.0, 0.0, 0.0], [0.0, 1e-17, 0.0]]))

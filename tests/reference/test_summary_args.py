@@ -18,9 +18,10 @@ def test_reference_summary_takes_a_plant(value, match):
         reference_summary(value)
 
 
-def test_reference_summary_refuses_a_bad_limit():
+@pytest.mark.parametrize("limit", [0, float("nan"), 2.5, True])
+def test_reference_summary_refuses_a_bad_limit(limit):
     with pytest.raises(ModelError, match="max_full_states must be a positive integer or None"):
-        reference_summary(load_model("chow-kokotovic"), max_full_states=0)
+        reference_summary(load_model("chow-kokotovic"), max_full_states=limit)
 
 
 @pytest.mark.parametrize(("setting", "match"), [
