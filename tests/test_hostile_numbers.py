@@ -105,20 +105,22 @@ def test_an_initial_state_whose_cost_would_overflow_is_refused(capsys, tmp_path)
         slow_gain_cost(plant.system, [[3.16, 2.0]], np.eye(2), np.eye(1), x0=[1e200, 0, 0, 0])
 
 
-@pytest.mark.parametrize("k0", [[1e30, 0.0], [1e154, 0.0]])
+@pytest.mark.parametrize("k0", [[1e30, 0.0], [1e154, 0.0], [1e17, 1e17], [1e154, 1e150]])
 def test_a_huge_initial_gain_is_undecidable_not_destabilizing(capsys, tmp_path, k0):
-    # The slow loop As - Bs K0 has eigenvalues -1.163 and -k0: stable, but its round-off error bound exceeds
-    # 1.163. It was refused as "does not stabilize (max Re eig -1.163) (... on the imaginary axis (-1.163))".
+    # The slow loop As - Bs K0 is stable (eigenvalues near -1.163 or -0.396 beside one near -k0), but its round-off
+    # error bound exceeds them. It was refused as "does not stabilize (max Re eig -1.163) (... on the imaginary
+    # axis (-1.163))", and with [1e17, 1e17], whose slow eigenvalue computes as 0, as "on the imaginary axis (0)".
     def huge(data):
         data["design"]["K0"] = [k0]
 
     path = _model(tmp_path, "k0.json", huge)
     assert main(["learn", str(path), "--samples", "300"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("error: cannot decide whether K0 stabilizes the slow model (As, Bs): 1 eigenvalue(s) "
-                          "(-1.163) within round-off of the imaginary axis (error bound")
-    assert "does not stabilize" not in err and "imaginary axis (-1.163)" not in err
-    assert len(err.splitlines()) == 1
+    assert err.startswith("error: cannot decide whether K0 stabilizes the slow model (As, Bs): 1 eigenvalue(s) (")
+    assert "within round-off of the imaginary axis (error bound" in err
+    if k0[1] == 0.0:
+        assert "1 eigenvalue(s) (-1.163) within round-off" in err
+    assert "does not stabilize" not in err and len(err.splitlines()) == 1
 
 
 def test_complex_and_boolean_gains_are_refused_in_files_and_in_python(capsys, tmp_path):
@@ -159,19 +161,6 @@ def test_a_null_entry_is_named_as_null(capsys, tmp_path):
     path = _model(tmp_path, "null.json", null)
     assert main(["reference", str(path)]) == 2
     assert "A11 must be a numeric matrix; found null (an empty entry) in it" in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("k0", [[1e17, 1e17], [1e154, 1e150]])
-def test_a_huge_gain_whose_slow_eigenvalue_computes_as_zero_is_undecidable_too(capsys, tmp_path, k0):
-    # (the slow eigenvalue -0.396 computes as 0 with an error bound of 6e4: it was "on the imaginary axis")
-    def huge(data):
-        data["design"]["K0"] = [k0]
-
-    path = _model(tmp_path, "k0.json", huge)
-    assert main(["learn", str(path), "--samples", "300"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("error: cannot decide whether K0 stabilizes the slow model (As, Bs)")
-    assert "does not stabilize" not in err
 
 
 @pytest.mark.parametrize("array", [np.array([["2020-01-01", "2020-01-02"]], dtype="datetime64[D]"),
