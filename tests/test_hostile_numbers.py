@@ -170,3 +170,16 @@ def test_gains_of_dates_durations_or_records_are_refused(capsys, tmp_path, array
     np.savez(tmp_path / "k.npz", K=array)
     assert main(["certify", "chow-kokotovic", "--gain", str(tmp_path / "k.npz")]) == 2
     assert "K must be a numeric matrix; found an array of dtype" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("damage", ["truncated", "corrupt"])
+def test_damaged_npz_files_are_one_line(capsys, tmp_path, damage):
+    # (zipfile.BadZipFile and zlib.error were tracebacks for gain files; zlib.error for data files too)
+    np.savez_compressed(tmp_path / "k.npz", K=np.array([[3.16228, 1.9962]]))
+    raw = (tmp_path / "k.npz").read_bytes()
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(raw[:100] if damage == "truncated" else raw[:40] + bytes(20) + raw[60:])
+    assert main(["certify", "chow-kokotovic", "--gain", str(bad)]) == 2
+    assert capsys.readouterr().err.startswith(f"error: {bad}: cannot read the .npz file (")
+    assert main(["learn", "chow-kokotovic", "--data", str(bad)]) == 2
+    assert capsys.readouterr().err.startswith(f"error: cannot read {bad} as an NPZ archive: ")

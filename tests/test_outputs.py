@@ -318,3 +318,13 @@ def test_an_output_name_that_is_a_folder_is_refused_before_computing(capsys, tmp
     monkeypatch.setattr("sptoolbox.models.load_model", fail_if_called)
     code, out, err = run(capsys, *command, "--out", str(tmp_path), "--force")
     assert code == 2 and f"{tmp_path / name}: is a directory" in err
+
+
+def test_an_output_file_name_with_a_trailing_slash_is_refused_before_computing(capsys, tmp_path, monkeypatch):
+    # (simulate computed, then wrote or with --force replaced the file a.csv that "a.csv/" does not name)
+    (tmp_path / "a.csv").write_text(PRECIOUS)
+    monkeypatch.setattr("sptoolbox.models.load_model", fail_if_called)
+    for name in ("a.csv/", "new.csv/"):
+        code, out, err = run(capsys, "simulate", "chow-kokotovic", "--out", f"{tmp_path}/{name}", "--force")
+        assert code == 2 and "ends with a slash, which names a folder" in err
+    assert (tmp_path / "a.csv").read_text() == PRECIOUS and only(tmp_path) == ["a.csv"]

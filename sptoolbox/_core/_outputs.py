@@ -35,6 +35,9 @@ def check_output(path: str | os.PathLike[str], force: bool, what: str = "output 
     """
     if os.path.isdir(path):
         raise OutputError(f"{path}: is a directory; expected the name of the {what} to write")
+    if str(path).endswith(("/", os.sep)):
+        # (``a.csv/`` names a folder; the writer would drop the slash and write, or replace, the file a.csv)
+        raise OutputError(f"{path}: ends with a slash, which names a folder; expected the name of the {what}")
     _refuse_link(path, what)
     if os.path.exists(path) and not force:
         raise OutputError(f"{path} already exists; pass --force to replace it (or choose another {what})")

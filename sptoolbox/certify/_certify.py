@@ -217,7 +217,8 @@ def certify(
         elif eb.value is not None:
             notes.append(f"eps = {sys_.eps:g} lies outside (0, eps_bar_lmi]: no guaranteed-cost bound")
     elif use_lmi:
-        notes.append("F0 or F22 is not Hurwitz: no interval (0, eps_bar] can be stable, eps_bar LMI skipped")
+        notes.append("F0 or F22 is not Hurwitz (or cannot be shown to be): no interval (0, eps_bar] can be proven "
+                     "stable, eps_bar LMI skipped")
 
     J_on_full = cost_of_gain(sys_, loop.K_full, w.Q_full, w.R, S0=w.S0)
     # A bound below the exact cost at eps (which both bounds cover) is no guarantee: the solver's P satisfied the

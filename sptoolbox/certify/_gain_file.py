@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import zipfile
+import zlib
 
 import numpy as np
 
@@ -47,7 +49,9 @@ def load_gain(path: str | os.PathLike[str]) -> np.ndarray:
                 if "K" not in npz.files:
                     raise ModelFileError(f"{path}: the .npz file has no array 'K' (arrays: {sorted(npz.files)})")
                 raw = np.array(npz["K"])
-        except (OSError, ValueError, MemoryError) as exc:  # (MemoryError: a header claiming terabytes)
+        except (OSError, ValueError, MemoryError, zipfile.BadZipFile, EOFError, zlib.error) as exc:
+            # (MemoryError: a header claiming terabytes; BadZipFile, EOFError: a truncated file; zlib.error: a
+            # damaged compressed member)
             reason = str(exc).splitlines()[0] if str(exc) else repr(exc)
             raise ModelFileError(f"{path}: cannot read the .npz file ({reason})") from None
     else:

@@ -56,7 +56,8 @@ class EpsStar:
         ``0.0``: unstable for all small eps (validity condition fails). ``None``: not computed.
     method : str
         ``"pencil"`` (exact), ``"eigenvalue-sweep"`` (estimate, may miss narrow windows),
-        ``"validity-condition"`` (eps* = 0 because F0 or F22 is not Hurwitz) or ``"skipped"``.
+        ``"validity-condition"`` (eps* = 0 because F0 or F22 is not Hurwitz; ``value`` None when double precision
+        cannot decide whether they are) or ``"skipped"``.
     exact : bool
         Whether ``value`` is exact (up to floating point) rather than an estimate.
     valid : bool
@@ -214,6 +215,22 @@ def compute_eps_star(
     t0 = time.perf_counter()
     v = loop.validity()
     common = {"valid": v["valid"], "reduced_max_real": v["reduced_max_real"], "fast_max_real": v["fast_max_real"]}
+    undecided = [name for name, key in (("F0 = As - Bs K", "reduced_stability"), ("F22", "fast_stability"))
+                 if v[key].status == "unresolved"]
+    if not v["valid"] and undecided and all(v[k].stable or v[k].status == "unresolved"
+                                            for k in ("reduced_stability", "fast_stability")):
+        # Neither "stable for small eps" nor "not stable for any": the validity condition itself is undecidable.
+        reasons = "; ".join(f"{name}: {v[k].reason}" for name, k in (("F0", "reduced_stability"),
+                                                                       ("F22", "fast_stability"))
+                            if v[k].status == "unresolved")
+        return EpsStar(
+            value=None,
+            method="validity-condition",
+            exact=False,
+            seconds=time.perf_counter() - t0,
+            note=f"no eps*: double precision cannot decide whether {' and '.join(undecided)} is Hurwitz ({reasons})",
+            **common,
+        )
     if not v["valid"]:
         which = []
         if not v["reduced_stability"].stable:

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from .._core._checks import check_length, is_hurwitz
+from .._core._checks import check_length, stability
 from ..errors import DimensionError, ModelError
 from ..models import SingularlyPerturbedSystem
 from ..models._design import X0_LIMIT
@@ -87,7 +87,8 @@ def cost_of_gain(
     Returns
     -------
     float
-        The cost; ``inf`` when the closed loop is not Hurwitz.
+        The cost; ``inf`` when the closed loop is not Hurwitz, ``nan`` when double precision cannot decide
+        whether it is (:class:`~sptoolbox._core._checks.Stability` status ``"unresolved"``).
     """
     full = system.full()
     return lti_gain_cost(full.A, full.B, K_full, Q_full, R, x0=x0, S0=S0)
@@ -111,7 +112,7 @@ def lti_gain_cost(A: Any, B: Any, K: Any, Q: Any, R: Any, *, x0: Any = None, S0:
     Returns
     -------
     float
-        ``inf`` when ``A - B K`` is not Hurwitz.
+        ``inf`` when ``A - B K`` is not Hurwitz (``nan`` when double precision cannot decide).
     """
     A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     n, m = B.shape
@@ -122,8 +123,11 @@ def lti_gain_cost(A: Any, B: Any, K: Any, Q: Any, R: Any, *, x0: Any = None, S0:
         raise ModelError("K_full has a non-finite entry (NaN or inf)")
     W = _initial_weight(n, x0, S0)
     Acl = A - B @ K
-    if not is_hurwitz(Acl):
-        return float("inf")
+    verdict = stability(Acl)
+    if not verdict.stable:
+        # inf: the loop is not stable. NaN: double precision cannot tell (a gain of 1e17 beside a slow mode),
+        # so neither a cost nor "does not stabilize" can be claimed (JSON null).
+        return float("nan") if verdict.status == "unresolved" else float("inf")
     Qcl = np.asarray(Q, dtype=float) + K.T @ np.asarray(R, dtype=float) @ K
     X = sla.solve_continuous_lyapunov(Acl.T, -Qcl)
     return float(np.sum(W * X))

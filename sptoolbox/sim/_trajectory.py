@@ -27,6 +27,7 @@ import io
 import os
 import re
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -401,8 +402,9 @@ def _read_npz(path: Path) -> Trajectory:
     try:
         with np.load(path, allow_pickle=False) as archive:
             data = {key: archive[key] for key in archive.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, MemoryError) as exc:
-        # (MemoryError: a header that claims more than the machine has, e.g. 8 TB)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, MemoryError, zlib.error) as exc:
+        # (MemoryError: a header that claims more than the machine has, e.g. 8 TB; zlib.error: a damaged
+        # compressed member)
         reason = str(exc).splitlines()[0] if str(exc) else repr(exc)
         raise DataError(f"cannot read {path} as an NPZ archive: {reason}") from None
     unknown = sorted(set(data) - set(_NPZ_KEYS))

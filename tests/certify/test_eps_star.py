@@ -145,3 +145,17 @@ def test_khalil_bound_is_valid_and_conservative(rng):
     # parasitic lag: eps_d = sqrt(3) / 10 here, 10 times below the exact sqrt(3)
     kb = khalil_bound(closed_loop_of(parasitic_lag(0.1), [[1.0, np.sqrt(3.0)]]))
     assert kb.value < np.sqrt(3.0) / 5 and "conservative" in kb.note
+
+
+def test_an_undecidable_loop_gets_neither_an_eps_star_nor_an_infinite_cost():
+    # K = [1e17, 0]: stable in exact arithmetic (slow loop -1.163, full loop -1.184), beyond double precision.
+    # It was certified eps* = 0 ("not stable for any small eps") with J_on_full = inf ("does not stabilize").
+    from sptoolbox.certify import certify
+
+    plant = load_model("chow-kokotovic")
+    cert = certify(plant, [[1e17, 0.0]])
+    assert cert.stable is None and cert.stable_eigenvalues is None
+    assert cert.eps_star is None and "no eps*: double precision cannot decide whether F0 = As - Bs K is Hurwitz" \
+        in cert.eps_star_result.note
+    assert np.isnan(cert.J_on_full)
+    assert cert.to_dict()["J_on_full"] is None
