@@ -368,7 +368,8 @@ class Certificate:
         if es.value is not None and not es.exact:
             es_txt += "  (estimate)"
         elif es.value is None:
-            es_txt = "not computed" if es.method == "skipped" else "no crossing found (estimate: stable on the sweep)"
+            es_txt = {"skipped": "not computed", "validity-condition": "undecided (see the note)"}.get(
+                es.method, "no crossing found (estimate: stable on the sweep)")
         lines.append(f"  eps* ({es.method}){' ' * max(1, 11 - len(es.method))}{es_txt}")
         if eb is None:
             lines.append("  eps_bar (LMI)     skipped")
@@ -393,7 +394,9 @@ class Certificate:
             if ju is not None and eb is not None and eb.value is not None:
                 bound += f"; <= {fmt(ju, 6)} for every eps' in (0, {fmt(eb.value)}]"
             bound += ")"
-        lines.append(f"  J on full plant   {fmt(self.J_on_full, 6)}{bound}")
+        J_txt = "undecided (the loop's stability is; see the notes)" if np.isnan(self.J_on_full) else fmt(
+            self.J_on_full, 6)
+        lines.append(f"  J on full plant   {J_txt}{bound}")
         if self.J_slow is not None:
             lines.append(f"  vs Jbar           {fmt(self.J_slow, 6)}  ({_pct(self.suboptimality_vs_Jbar)})")
         if self.J_full is not None:
@@ -418,6 +421,8 @@ def _eps_bar_method(eb: EpsBar | None) -> str:
 
 def _rel(J: float, ref: float | None) -> float | None:
     if ref is None or not np.isfinite(ref) or ref == 0:
+        return None
+    if np.isnan(J):  # (an undecidable loop's cost)
         return None
     return (J - ref) / ref if np.isfinite(J) else float("inf")
 
