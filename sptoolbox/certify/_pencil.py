@@ -215,38 +215,22 @@ def compute_eps_star(
     t0 = time.perf_counter()
     v = loop.validity()
     common = {"valid": v["valid"], "reduced_max_real": v["reduced_max_real"], "fast_max_real": v["fast_max_real"]}
-    undecided = [name for name, key in (("F0 = As - Bs K", "reduced_stability"), ("F22", "fast_stability"))
-                 if v[key].status == "unresolved"]
-    if not v["valid"] and undecided and all(v[k].stable or v[k].status == "unresolved"
-                                            for k in ("reduced_stability", "fast_stability")):
-        # Neither "stable for small eps" nor "not stable for any": the validity condition itself is undecidable.
-        reasons = "; ".join(f"{name}: {v[k].reason}" for name, k in (("F0", "reduced_stability"),
-                                                                       ("F22", "fast_stability"))
-                            if v[k].status == "unresolved")
-        return EpsStar(
-            value=None,
-            method="validity-condition",
-            exact=False,
-            seconds=time.perf_counter() - t0,
-            note=f"no eps*: double precision cannot decide whether {' and '.join(undecided)} is Hurwitz ({reasons})",
-            **common,
-        )
     if not v["valid"]:
-        which = []
-        if not v["reduced_stability"].stable:
-            which.append(f"the reduced loop F0 = As - Bs K is not Hurwitz (max Re {v['reduced_max_real']:.4g}: "
-                         f"{v['reduced_stability'].reason})")
-        if not v["fast_stability"].stable:
-            which.append(f"the fast block F22 is not Hurwitz (max Re {v['fast_max_real']:.4g}: "
-                         f"{v['fast_stability'].reason})")
-        return EpsStar(
-            value=0.0,
-            method="validity-condition",
-            exact=True,
-            seconds=time.perf_counter() - t0,
-            note="; ".join(which) + ": the loop is not stable for any small eps",
-            **common,
-        )
+        parts = (("F0 = As - Bs K", "F0", "the reduced loop F0 = As - Bs K", v["reduced_stability"]),
+                 ("F22", "F22", "the fast block F22", v["fast_stability"]))
+        failed = [part for part in parts if not part[3].stable]
+        if all(verdict.status == "unresolved" for *_, verdict in failed):
+            # Neither "stable for small eps" nor "not stable for any": the validity condition is undecidable.
+            names = " and ".join(name for name, *_ in failed)
+            reasons = "; ".join(f"{short}: {verdict.reason}" for _, short, _, verdict in failed)
+            return EpsStar(value=None, method="validity-condition", exact=False,
+                           seconds=time.perf_counter() - t0,
+                           note=f"no eps*: double precision cannot decide whether {names} is Hurwitz ({reasons})",
+                           **common)
+        which = "; ".join(f"{what} is not Hurwitz (max Re {verdict.margin:.4g}: {verdict.reason})"
+                          for _, _, what, verdict in failed)
+        return EpsStar(value=0.0, method="validity-condition", exact=True, seconds=time.perf_counter() - t0,
+                       note=which + ": the loop is not stable for any small eps", **common)
     n = loop.n
     if n <= max_pencil_states:
         roots = pencil_roots(loop.AF, loop.r)

@@ -434,13 +434,14 @@ def check_output_dir(out: str | os.PathLike[str], *, force: bool) -> Path:
                             "even with --force: choose another --out")
         # Only a folder the toolbox wrote is replaced: its manifest lists the report's files. A report.md without
         # one may be the user's own (a campaign lost a thesis chapter named report.md to --force).
-        if _manifest(path) is None:
+        listed = _manifest(path)
+        if listed is None:
             raise DataError(f"{path} holds {', '.join(f for f in REPORT_FILES if (path / f).exists())} but no "
                             f"{MANIFEST} (the list of files `sptoolbox reproduce` writes): it may not be a report "
                             "of this toolbox, so it is not replaced even with --force; remove it yourself or choose "
                             "another --out")
         # The whole folder is replaced, so it may hold nothing but what the report wrote.
-        others = _not_report_files(path)
+        others = _not_report_files(path, listed)
         if others:
             raise DataError(f"{path} holds a report and other files ({', '.join(others[:3])}"
                             f"{', ...' if len(others) > 3 else ''}); refusing to replace it even with --force: "
@@ -467,9 +468,8 @@ def _manifest(path: Path) -> set[str] | None:
         return None
 
 
-def _not_report_files(path: Path) -> list[str]:
-    """What ``path`` holds beyond the report's own files (relative paths; folders end with ``/``)."""
-    listed = _manifest(path)
+def _not_report_files(path: Path, listed: set[str]) -> list[str]:
+    """What ``path`` holds beyond the files its manifest ``listed`` (relative paths; folders end with ``/``)."""
     others = []
     for p in sorted(path.rglob("*")):
         rel = p.relative_to(path).as_posix()
@@ -479,7 +479,7 @@ def _not_report_files(path: Path) -> list[str]:
             others.append(rel)
         elif p.is_dir():
             others.append(rel + "/")
-        elif listed is None or rel not in listed:
+        elif rel not in listed:
             others.append(rel)
     return others
 
